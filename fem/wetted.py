@@ -105,7 +105,9 @@ class WettedBoundary:
         self.n_facets = len(self.facets)
 
     # --- geometry -----------------------------------------------------------------------------
-    def _values(self, field: np.ndarray, k: int) -> np.ndarray:
+    def split_values(self, field: np.ndarray, k: int = 1) -> np.ndarray:
+        """A full dof vector ``field`` (u, v, ...) at the k + 1 split points of every facet, (n_facets, k+1, dim)
+        (x(s) = sum_i N_i(s) x_i); in 3-D (k = 1 only) at the facet vertices."""
         if self.dim != 2:
             if int(k) != 1:
                 raise NotImplementedError("3-D facets are not split: use k = 1 (the facet vertices)")
@@ -129,11 +131,36 @@ class WettedBoundary:
     def coordinates(self, k: int = 1) -> np.ndarray:
         """Current positions x = X + u of the split points, (n_facets, k+1, dim); point j of facet i+1 at
         j = 0 equals point k of facet i along a chain."""
-        return self.reference_coordinates(k) + self._values(self.structure.u, k)
+        return self.reference_coordinates(k) + self.split_values(self.structure.u, k)
 
     def velocities(self, k: int = 1) -> np.ndarray:
         """Current velocities of the split points, (n_facets, k+1, dim)."""
-        return self._values(self.structure.v, k)
+        return self.split_values(self.structure.v, k)
+
+    def sub_element_means(self, k: int) -> np.ndarray:
+        """Mean current position of each of the k sub-elements of every facet (2-D), (n_facets * k, 2): the point
+        at which a sub-element force acts in the moment identity of the conservative mapping (module docstring)."""
+        x = self.X + self.structure.u[self.dofs]                         # (nf, nloc, 2) current node positions
+        return np.einsum("kn,fnd->fkd", self._sub_element_weights(k), x).reshape(-1, self.dim)
+
+    def _sub_element_weights(self, k: int) -> np.ndarray:
+        """(k, nloc): mean of N_i over each of k equal sub-intervals of s (exact: 2-point Gauss, degree <= 2)."""
+        edges = np.linspace(0.0, 1.0, k + 1)
+        sq = edges[:-1, None] + np.diff(edges)[:, None] * _GAUSS2[None, :]
+        return 0.5 * facet_shape_functions(sq, self.order).sum(axis=1)
+
+    def load_moment(self, loads, about) -> float:
+        """Moment (z) about the point ``about`` of a global nodal load vector, nodes at their current positions
+        (2-D): sum_i (x_i - about) x f_i over the nodes of this boundary."""
+        if self.dim != 2:
+            raise NotImplementedError("load_moment is 2-D")
+        f = np.asarray(loads, dtype=float)
+        ux, first = np.unique(self.dofs[..., 0], return_index=True)
+        uy = self.dofs[..., 1].ravel()[first]                            # the same nodes' y dofs
+        doflocs = self.structure.basis.doflocs
+        x = doflocs[0, ux] + self.structure.u[ux] - about[0]
+        y = doflocs[1, uy] + self.structure.u[uy] - about[1]
+        return float(np.sum(x * f[uy] - y * f[ux]))
 
     # --- loads --------------------------------------------------------------------------------
     def nodal_loads(self, forces) -> np.ndarray:
@@ -146,10 +173,7 @@ class WettedBoundary:
         k = F.shape[0] // self.n_facets
         out = np.zeros(self.structure.N)
         if self.dim == 2:
-            edges = np.linspace(0.0, 1.0, k + 1)
-            h = np.diff(edges)
-            sq = edges[:-1, None] + h[:, None] * _GAUSS2[None, :]        # (k, 2) Gauss points
-            W = 0.5 * facet_shape_functions(sq, self.order).sum(axis=1)  # (k, nloc): mean of N_i on sub-element
+            W = self._sub_element_weights(k)                              # (k, nloc): mean of N_i on sub-element
             loads = np.einsum("kn,fkd->fnd", W, F.reshape(self.n_facets, k, self.dim))
             np.add.at(out, self.dofs.ravel(), loads.ravel())
             return out

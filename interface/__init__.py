@@ -8,3 +8,6 @@ from .schemes import (AitkenRelaxation, ConstantRelaxation, CouplingNotConverged
 
 __all__ = ["ExplicitCoupling", "FixedPointCoupling", "ConstantRelaxation", "AitkenRelaxation", "IQNILS",
            "CouplingNotConverged", "make_scheme"]
+from .structure_coupling import StructureCoupling  # noqa: E402
+
+__all__ += ["StructureCoupling"]

@@ -3,12 +3,15 @@
 State is structure-of-arrays, stored with 3 components in 2-D too (z = 0), so one set of pair loops serves
 both dimensions. Particles are re-sorted by cell every evaluation; `ids` follows them.
 """
+import copy
+
 import numpy as np
 
 from .cells import CellList, gather, gather_rows
 from .equations import morris_lattice_factor
 from .kernels import kernel_f
 from .rates import fluid_rates, particle_terms, shifting_displacement
+from .state import array_state, set_array_state
 
 _PERMUTED_1D = ("rho", "mass", "ids", "drho")
 _PERMUTED_2D = ("pos", "vel", "acc")
@@ -148,6 +151,21 @@ class FluidSystem:
             if self.periodic[d]:
                 lo, length = self.box_lower[d], self.box_length[d]
                 self.pos[:, d] = lo + np.mod(self.pos[:, d] - lo, length)
+
+    # --- state --------------------------------------------------------------------------------------
+    def state(self):
+        """A deep copy of the particle arrays, the cell list they are sorted by, the step extremes and the walls'
+        arrays: `set_state` of it puts the system back exactly (bit-identical continuation)."""
+        return {"arrays": array_state(self), "cells": copy.deepcopy(self.cells), "extremes": (self.v_max, self.a_max),
+                "walls": array_state(self.walls) if self.walls is not None else None}
+
+    def set_state(self, state):
+        """Restore a copy made by `state()` (same particle count)."""
+        set_array_state(self, state["arrays"])
+        self.cells = copy.deepcopy(state["cells"])
+        self.v_max, self.a_max = state["extremes"]
+        if self.walls is not None:
+            set_array_state(self.walls, state["walls"])
 
     # --- diagnostics -------------------------------------------------------------------------------
     def kinetic_energy(self):

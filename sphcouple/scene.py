@@ -40,14 +40,15 @@ class Scene:
     gravity, viscosity, density_diffusion, shifting : effect components (see `effects`) or None.
     walls : a `walls.WallSystem` (2-D boundary elements and vertex particles) or None.
     packing : a `packing.Packing` (relax the lattice next to the walls before the run; needs walls) or None.
+    coupling : an `interface.StructureCoupling` (a structure whose wetted boundary is part of the walls) or None.
     time_step : a `TimeStepControl` (default adaptive CFL 0.25).
     probes : probe objects (default: MaxSpeed, Energies).
     """
 
     def __init__(self, dim, dx, *, h_over_dx=1.3, kernel="wendland_c2", rho0=1000.0, c0=None, u_max=None,
                  gamma=7.0, p_back=0.0, periodic=None, periodic_axes=None, gravity=None, viscosity=None,
-                 density_diffusion=None, shifting=None, walls=None, packing=None, time_step=None, probes=None,
-                 **unknown):
+                 density_diffusion=None, shifting=None, walls=None, packing=None, coupling=None, time_step=None,
+                 probes=None, **unknown):
         if unknown:
             raise TypeError(f"unknown scene option(s) {sorted(unknown)}: effects are {sorted(EFFECTS)}; see "
                             f"help(Scene) for the other options")
@@ -102,6 +103,13 @@ class Scene:
             if walls is None:
                 raise ValueError("packing relaxes the lattice next to walls: the scene has no walls")
         self.packing = packing
+        if coupling is not None:
+            if not all(hasattr(coupling, m) for m in ("attach", "advance", "sample", "window")):
+                raise TypeError(f"coupling must be an interface.StructureCoupling (or None), got {coupling!r}")
+            if walls is None:
+                raise ValueError("a coupling needs walls that contain the structure's wetted boundary "
+                                 "(coupling.wall_chains)")
+        self.coupling = coupling
         self.time_step = time_step if time_step is not None else TimeStepControl()
         self.probes = list(probes) if probes is not None else [MaxSpeed(), Energies()]
         self.fluids = []
@@ -186,7 +194,7 @@ class Scene:
             fluid.vel[:, : self.dim] = v
             fluid.rho[:] = r
             fluid.mass[:] = r * volume[fluid.ids]
-        sim = Simulation(self, fluid, KickDriftKick(), self.time_step, self.probes)
+        sim = Simulation(self, fluid, KickDriftKick(), self.time_step, self.probes, coupling=self.coupling)
         if self.walls is not None:
             self._check_inside_walls(fluid)
         return sim
@@ -206,4 +214,5 @@ class Scene:
                 "rho0": self.eos.rho0, "c0": self.eos.c0, "gamma": self.eos.gamma, "p_back": self.eos.p_back,
                 "periodic": list(self.periodic_flags),
                 "effects": {k: repr(v) for k, v in self.effects.items() if v is not None},
-                "packing": dict(self.packing.report or {}, options=repr(self.packing)) if self.packing else None}
+                "packing": dict(self.packing.report or {}, options=repr(self.packing)) if self.packing else None,
+                "coupling": self.coupling.describe() if self.coupling is not None else None}

@@ -2,6 +2,7 @@
 import math
 import time
 
+from .clock import Every
 from .progress import Progress
 
 
@@ -9,10 +10,11 @@ class Simulation:
     """Steps a fluid with an integrator and a time-step control on its own clock.
 
     Built by `Scene.build()`. Attributes: `t` (time), `steps`, `last_dt`, `fluid` (the `FluidSystem`),
-    `probe_history` (dict of lists, one per probe column, with `t`), `wall_seconds` (time spent stepping).
+    `coupling` (an `interface.StructureCoupling` or None), `probe_history` (dict of lists, one per probe column,
+    with `t`), `wall_seconds` (time spent stepping).
     """
 
-    def __init__(self, scene, fluid, integrator, time_control, probes=()):
+    def __init__(self, scene, fluid, integrator, time_control, probes=(), coupling=None):
         self.scene = scene
         self.fluid = fluid
         self.integrator = integrator
@@ -24,6 +26,9 @@ class Simulation:
         self.wall_seconds = 0.0
         self.probe_history = {}
         integrator.initialise(fluid)
+        self.coupling = coupling
+        if coupling is not None:
+            coupling.attach(self)
 
     # --- particle arrays (views, dim components) ---------------------------------------------------
     @property
@@ -92,16 +97,26 @@ class Simulation:
         while self.t < t_end:
             dt = self.step(dt_max=t_end - self.t)
             self.fluid.vel *= math.exp(-dt / damping_time)
-            self._check_finite()
+            self.check_finite()
         self.fluid.vel[:] = 0.0
         self.t, self.steps, self.wall_seconds, self.probe_history = 0.0, 0, 0.0, {}
         self.integrator.initialise(self.fluid)
         return self
 
+    def save_state(self):
+        """A deep copy of the clock and the fluid (with its walls): `restore_state` continues from it exactly."""
+        return {"t": self.t, "steps": self.steps, "last_dt": self.last_dt, "fluid": self.fluid.state()}
+
+    def restore_state(self, state):
+        """Put back a state made by `save_state` (the structure has its own, see `fem.Structure.state`)."""
+        self.t, self.steps, self.last_dt = state["t"], state["steps"], state["last_dt"]
+        self.fluid.set_state(state["fluid"])
+
     def sample_probes(self):
-        """Sample every probe now and append the row (with `t`) to `probe_history`; returns the row."""
+        """Sample every probe (and the coupling's balance) now and append the row (with `t`) to `probe_history`;
+        returns the row."""
         row = {"t": self.t}
-        for probe in self.probes:
+        for probe in self.probes + ([self.coupling] if self.coupling is not None else []):
             row.update(probe.sample(self))
         for k, v in row.items():
             self.probe_history.setdefault(k, []).append(v)
@@ -113,7 +128,8 @@ class Simulation:
                 "mass": self.mass, "id": self.ids}
 
     def run(self, t_end, *, probe_every=None, writer=None, snapshot_every=None, progress=None):
-        """Advance to time t_end (the last step is shortened to land on it exactly).
+        """Advance to time t_end window by window (`sphcouple.clock`): without a structure the last step is
+        shortened to land on t_end exactly; with one the run ends at the first coupling-window end >= t_end.
 
         probe_every: interval of simulated time between probe samples (None: only at start and end);
         writer: a `output.ResultWriter` receiving probe rows and snapshots (None: keep results in memory);
@@ -122,32 +138,45 @@ class Simulation:
         """
         if not (t_end >= self.t):
             raise ValueError(f"t_end = {t_end!r} lies before the current time {self.t:g}")
-        next_probe = self.t
-        next_snap = self.t
+        probes = Every(probe_every, self.t, "probe_every")
+        snapshots = Every(snapshot_every, self.t, "snapshot_every")
         eps = 1e-12 * max(1.0, abs(t_end))
+        if self.coupling is not None:  # stop at the window end reaching t_end
+            windows = max(0, math.ceil((t_end - self.t) / self.coupling.window - 1e-9))
+            t_end = self.t + windows * self.coupling.window
         with Progress(t_end, t_start=self.t, enabled=progress if t_end > self.t else False) as bar:
             while True:
-                if self.t >= next_probe - eps or self.t >= t_end - eps:
+                if probes.due(self.t, t_end, eps):
                     row = self.sample_probes()
                     if writer is not None:
                         writer.probe_row(row)
-                    next_probe = self.t + probe_every if probe_every else t_end
-                if writer is not None and (self.t >= next_snap - eps or self.t >= t_end - eps):
-                    writer.snapshot(self.t, self.positions, self.snapshot_fields())
-                    if self.fluid.walls is not None:
-                        w = self.fluid.walls
-                        writer.snapshot(self.t, w.ecen[:, : self.fluid.dim], w.snapshot_fields(), name="walls")
-                    next_snap = self.t + snapshot_every if snapshot_every else t_end
+                    probes.done(self.t, t_end)
+                if writer is not None and snapshots.due(self.t, t_end, eps):
+                    self.write_snapshots(writer)
+                    snapshots.done(self.t, t_end)
                 if self.t >= t_end - eps:
                     break
                 start = time.perf_counter()
-                self.step(dt_max=t_end - self.t)
+                if self.coupling is None:  # a window is one fluid step
+                    self.step(dt_max=t_end - self.t)
+                    self.check_finite()
+                else:
+                    self.coupling.advance(self)
                 self.wall_seconds += time.perf_counter() - start
-                self._check_finite()
                 bar.update(self.t)
         return self
 
-    def _check_finite(self):
+    def write_snapshots(self, writer):
+        """Write the particles, the wall elements and (with a structure) the mesh at the current time."""
+        writer.snapshot(self.t, self.positions, self.snapshot_fields())
+        if self.fluid.walls is not None:
+            w = self.fluid.walls
+            writer.snapshot(self.t, w.ecen[:, : self.fluid.dim], w.snapshot_fields(), name="walls")
+        if self.coupling is not None:
+            self.coupling.write_snapshot(writer, self.t)
+
+    def check_finite(self):
+        """Raise FloatingPointError if the density or the velocity/acceleration extremes are not finite."""
         f = self.fluid
         if not (math.isfinite(float(f.rho.sum())) and math.isfinite(f.v_max) and math.isfinite(f.a_max)):
             raise FloatingPointError(f"non-finite density or velocity at t = {self.t:.6g} (step {self.steps}): "

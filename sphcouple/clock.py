@@ -1,0 +1,43 @@
+"""The shared clock: the events of a run (probes, snapshots) and the fluid's sub-cycling inside a coupling window.
+
+A run advances in windows. Without a structure a window is one fluid step (its CFL dt, the last one shortened
+to land on t_end). With a structure (`interface.StructureCoupling`) a window has the coupling's fixed length
+dt_c: the fluid sub-cycles inside it with its own dt clipped to the window end (`advance_fluid`), the structure
+steps once per window, and the run ends at the first window end at or after t_end. Probes and snapshots are
+taken at window ends, when their interval has elapsed (and at the start and the end). Everything is
+deterministic: the same scene gives the same numbers.
+"""
+import math
+
+
+class Every:
+    """A recurring event at t0, t0 + interval, ... (sampled at the first window end at or after each), and at
+    the end of the run; `interval` None means only at the start and the end."""
+
+    def __init__(self, interval, t0, name):
+        if interval is not None and not (math.isfinite(interval) and interval > 0):
+            raise ValueError(f"{name} must be a positive time interval (or None), got {interval!r}")
+        self.interval = interval
+        self.next = t0
+
+    def due(self, t, t_end, eps):
+        """True when the event is due at time t (its time has come, or the run ends)."""
+        return t >= self.next - eps or t >= t_end - eps
+
+    def done(self, t, t_end):
+        """Schedule the next occurrence after one taken at t."""
+        self.next = t + self.interval if self.interval else t_end
+
+
+def advance_fluid(sim, t_end, on_step=None):
+    """Step the fluid of `sim` to t_end with its own dt, the last step clipped to land on t_end; calls
+    `on_step(dt)` after each step (the coupling accumulates the wall forces there). Returns the summed dt."""
+    eps = 1e-12 * max(1.0, abs(t_end))
+    elapsed = 0.0
+    while sim.t < t_end - eps:
+        dt = sim.step(dt_max=t_end - sim.t)
+        sim.check_finite()
+        elapsed += dt
+        if on_step is not None:
+            on_step(dt)
+    return elapsed
