@@ -3,9 +3,11 @@
     python cases/flexible_gate.py --dx 0.002 --t-end 0.4 --coupling explicit|implicit --out runs/flexible_gate
 
 Geometry and material as in ../shared/refdata (CSV headers of antoci2007_gate_tip_*): a water column 0.1 m wide and
-0.14 m high at the left of a tank 0.2 m long (0.15 m high walls), held by a rubber gate 0.079 m long and
+0.14 m high at the left of a tank 0.2 m long, held by a rubber gate 0.079 m long and
 0.005 m thick (rho = 1100 kg/m3, E = 11.96 MPa, nu = 0.4) clamped at its top to a rigid plate that holds the water
-above it. The gate's free end is `--clearance` (default dx/2) above the floor, so that the gate's and the
+above it. The tank's walls are 0.3 m high instead of the set-up's 0.15 m: the jet under the gate runs up the
+downstream wall and would leave a 0.15 m tank (free-falling particles then set the time step); the splash stays
+downstream, far from the gate, in 0.4 s. The gate's free end is `--clearance` (default dx/2) above the floor, so that the gate's and the
 floor's boundary elements do not overlap. Water: rho = 1000 kg/m3, nu = 1e-6 m2/s, g = 9.81 m/s2,
 c0 = 10 sqrt(2 g 0.14), delta-SPH 0.1, Wendland C2 at h/dx 1.3, hexagonal lattice packed against the walls.
 Gate: St Venant-Kirchhoff (large rotations), plane strain, P2 triangles on a 2 x 16 grid, generalised-alpha
@@ -39,7 +41,7 @@ from sphcouple.runner import case_arguments, run_case  # noqa: E402
 from sphcouple.walls.geometry2d import WallGeometry  # noqa: E402
 
 WATER_WIDTH, WATER_HEIGHT = 0.1, 0.14
-TANK_LENGTH, TANK_HEIGHT = 0.2, 0.15
+TANK_LENGTH, TANK_HEIGHT = 0.2, 0.3     # refdata: 0.2 x 0.15; walls raised to keep the splash (docstring)
 GATE_LENGTH, GATE_THICKNESS = 0.079, 0.005
 GATE_RHO, GATE_E, GATE_NU = 1100.0, 11958923.292, 0.4   # refdata CSV headers (Ng et al. 2020's set-up)
 PLATE_TOP = 0.16                                        # the rigid plate above the gate reaches above the water
@@ -82,7 +84,8 @@ def build(dx, coupling="explicit", window=None, relaxation="iqn-ils", density_fa
     u_max = math.sqrt(2 * G * WATER_HEIGHT)
     if window is None:
         window = 5 * 0.25 * 1.3 * dx / (10 * u_max)
-    integrator = (Newmark(gate, window) if rho_inf is None else GeneralizedAlpha(gate, window, rho_inf))
+    integrator = (Newmark(gate, window, reuse_jacobian=True) if rho_inf is None
+                  else GeneralizedAlpha(gate, window, rho_inf, reuse_jacobian=True))
     scheme = {"explicit": ("explicit", {}),
               "implicit": (relaxation, dict(tolerance=tolerance, max_iterations=max_iterations))}[coupling]
     link = StructureCoupling(gate.wetted("wet"), dx, window, integrator=integrator, scheme=scheme[0],

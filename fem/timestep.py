@@ -39,11 +39,15 @@ class GeneralizedAlpha:
     Second-order accurate, unconditionally stable; the high-frequency limit of the spectral radius of
     the amplification matrix is ``rho_inf`` (1: no dissipation, 0: annihilation in one step).
     ``rayleigh=(alpha, beta)`` adds C = alpha M + beta K.  Newton: stop when |du| <= rtol |u1 - u0| + atol
-    (norms on the free dofs), at most ``max_iter`` iterations.
+    (norms on the free dofs), at most ``max_iter`` iterations.  ``reuse_jacobian=True`` (nonlinear materials)
+    keeps the factorised Jacobian across iterations and steps (modified Newton) and refactorises only when an
+    iteration contracts |du| by less than half: the same converged state (to rtol), far fewer factorisations
+    when the windows are short (the coupling's case).
     """
 
     def __init__(self, structure, dt: float, rho_inf: float = 1.0, *, rayleigh=None,
-                 rtol: float = 1e-8, atol: float = 1e-14, max_iter: int = 25, _params=None):
+                 rtol: float = 1e-8, atol: float = 1e-14, max_iter: int = 25, reuse_jacobian: bool = False,
+                 _params=None):
         if not dt > 0:
             raise ValueError(f"dt must be > 0, got {dt!r}")
         if _params is None:
@@ -70,6 +74,8 @@ class GeneralizedAlpha:
         self.cm = (1.0 - am) / (beta * dt * dt)
         self.cc = (1.0 - af) * gamma / (beta * dt)
         self._lu = None                                   # constant Jacobian factorisation (linear case)
+        self.reuse_jacobian = bool(reuse_jacobian)
+        self._reused = None                               # the kept factorisation (modified Newton)
         self._kern = s.kernel if s.nonlinear else None
         if self._kern is not None:                        # M and C data on the tangent's sparsity pattern
             self._JMC = self.cm * self._kern.data_of(s.M)
@@ -128,34 +134,45 @@ class GeneralizedAlpha:
             r0 += self.C @ (af * v0 + (1.0 - af) * v_star)
         # Newton start: u0 (exact in one step for a linear material) or u0 + dt v0 (predictor_start)
         u1 = u0.copy() if (self._lu is not None or not self.predictor_start) else u0 + dt * v0
-        it = 0
+        it, du_last = 0, None
         while True:
             it += 1
             R = r0 + (self.cm * (s.M @ u1))
             if self.C is not None:
                 R += self.cc * (self.C @ u1)
             R += (1.0 - af) * s.internal_force(u1)
-            if self._lu is not None:
-                du = self._lu.solve(-R[fr])
-            elif self._kern is not None:
-                J = self._kern.matrix(self._JMC + (1.0 - af) * self._kern.tangent_data(u1))
-                du = splu(J).solve(-R[fr])
-            else:
-                du = splu(self._jacobian(s.tangent_free(u1))).solve(-R[fr])
+            lu = self._lu if self._lu is not None else self._nonlinear_factor(u1)
+            du = lu.solve(-R[fr])
             u1[fr] += du
             if self._lu is not None:
                 break
-            if np.linalg.norm(du) <= self.rtol * np.linalg.norm((u1 - u0)[fr]) + self.atol:
+            norm_du = np.linalg.norm(du)
+            if norm_du <= self.rtol * np.linalg.norm((u1 - u0)[fr]) + self.atol:
                 break
+            if self.reuse_jacobian and du_last is not None and norm_du > 0.5 * du_last:
+                self._reused = None                       # slow contraction: refactorise next iteration
+            du_last = norm_du
             if it >= self.max_iter:
                 raise RuntimeError(f"Newton did not converge in {self.max_iter} iterations at t = {st['t'] + dt} "
-                                   f"(|du| = {np.linalg.norm(du):.3e}); reduce dt or loads")
+                                   f"(|du| = {norm_du:.3e}); reduce dt or loads")
         s.u = u1
         s.a = u1 / (beta * dt * dt) + a_star
         s.v = gamma / (beta * dt) * u1 + v_star
         s.t = st["t"] + dt
         self.newton_iterations.append(it)
         return it
+
+    def _nonlinear_factor(self, u1):
+        """LU of the Jacobian at u1, or the kept one (``reuse_jacobian``)."""
+        if self.reuse_jacobian and self._reused is not None:
+            return self._reused
+        if self._kern is not None:
+            lu = splu(self._kern.matrix(self._JMC + (1.0 - self.af) * self._kern.tangent_data(u1)))
+        else:
+            lu = splu(self._jacobian(self.s.tangent_free(u1)))
+        if self.reuse_jacobian:
+            self._reused = lu
+        return lu
 
     def accept(self) -> None:
         """Commit the structure's current state as the start of the next window."""

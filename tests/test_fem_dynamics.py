@@ -149,6 +149,31 @@ def test_svk_dynamic_newton_converges_quadratically():
     assert s.wetted("right").displacement_at([[L, 0.0]])[0, 1] < -0.01      # large deflection, falls
 
 
+def test_modified_newton_reaches_the_same_state_with_fewer_factorisations():
+    """reuse_jacobian keeps the LU across iterations and steps: same large-deflection trajectory to Newton's
+    tolerance, and fewer factorisations than iterations."""
+    mat = StVenantKirchhoff.from_young(RHO, 3e8, NU)
+    runs = []
+    for reuse in (False, True):
+        s = Structure(rectangle(0.0, L, -H / 2, H / 2, 20, 2, "tri"), mat, clamps="left", gravity=(0.0, -9.81))
+        st = GeneralizedAlpha(s, dt=0.01, rho_inf=0.8, rtol=1e-10, reuse_jacobian=reuse)
+        calls = []
+        original = st._nonlinear_factor
+
+        def counting(u, _f=original, _c=calls, _st=st):
+            fresh = _st._reused is None
+            _c.append(fresh)
+            return _f(u)
+        st._nonlinear_factor = counting
+        for _ in range(30):
+            st.step()
+        runs.append((s.u.copy(), sum(calls), len(calls)))
+    (u_full, _, _), (u_mod, factorised, iterations) = runs
+    assert np.abs(u_mod - u_full).max() <= 1e-7 * np.abs(u_full).max()
+    assert np.abs(u_full).max() > 1e-3
+    assert factorised < iterations / 2
+
+
 def test_rayleigh_damping_gives_the_requested_damping_ratio():
     from fem.timestep import rayleigh_coefficients
     s = plate()

@@ -1,0 +1,77 @@
+"""Cost of the coupling: the flexible gate's fluid step with the structure coupled against the same fluid with a
+rigid gate (the same walls, fixed), particle-steps/s on 1 and 2 threads.
+
+    python benchmarks/bench_coupled_gate.py [--dx 0.002 0.001] [--windows 40] [--repeats 3]
+
+The coupled figure is the wall time of whole windows (fluid sub-steps, the wall path, the force sums, the
+structure's generalised-alpha step with its Newton iterations, the balance record) over the fluid steps they
+took; the rigid figure times the same number of plain fluid steps from the same state. Medians of the repeats;
+overhead = coupled / rigid - 1 (the issue's target: at most 10%).
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(HERE.parent / "cases"))
+
+
+def worker(dx, windows, repeats, coupling):
+    """Time one resolution in this process (its Numba thread count is fixed); print a JSON line."""
+    import flexible_gate
+
+    scene, link = flexible_gate.build(dx, coupling=coupling)
+    sim = scene.build()
+    sim.run(5 * link.window)  # compile and leave the start-up transient
+    coupled, rigid = [], []
+    for _ in range(repeats):
+        steps, start = sim.steps, time.perf_counter()
+        for _ in range(windows):
+            link.advance(sim)
+        coupled.append((time.perf_counter() - start) / (sim.steps - steps))
+        n_steps, saved = sim.steps - steps, sim.save_state()
+        start = time.perf_counter()
+        for _ in range(n_steps):  # the same fluid and walls, the gate held where it is
+            sim.step()
+        rigid.append((time.perf_counter() - start) / n_steps)
+        sim.restore_state(saved)
+    n, k = sim.fluid.n, sim.fluid.walls.geometry.n_vertices
+    c, r = statistics.median(coupled), statistics.median(rigid)
+    print(json.dumps({"fluid": n, "vertices": k, "coupled_seconds_per_step": c, "rigid_seconds_per_step": r,
+                      "coupled_particle_steps_per_second": (n + k) / c, "rigid_particle_steps_per_second": (n + k) / r,
+                      "overhead": c / r - 1.0, "steps_per_window": n_steps / windows}))
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--dx", type=float, nargs="+", default=[0.002, 0.001])
+    p.add_argument("--windows", type=int, default=40)
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--coupling", choices=["explicit", "implicit"], default="explicit")
+    p.add_argument("--worker", type=float, default=None, help=argparse.SUPPRESS)
+    a = p.parse_args(argv)
+    if a.worker is not None:
+        return worker(a.worker, a.windows, a.repeats, a.coupling)
+    print(f"sphcouple flexible gate, {a.coupling} coupling, {a.windows} windows x {a.repeats} repeats (medians)")
+    for dx in a.dx:
+        for threads in (1, 2):
+            env = dict(os.environ, NUMBA_NUM_THREADS=str(threads))
+            cmd = [sys.executable, __file__, "--worker", str(dx), "--windows", str(a.windows), "--repeats",
+                   str(a.repeats), "--coupling", a.coupling]
+            res = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
+            if res.returncode != 0:
+                raise RuntimeError(res.stderr[-3000:])
+            r = json.loads(res.stdout.strip().splitlines()[-1])
+            print(f"  dx {dx:g}: {r['fluid']} fluid + {r['vertices']} vertex particles, {threads} thread(s): coupled "
+                  f"{r['coupled_particle_steps_per_second']:.3e}, rigid {r['rigid_particle_steps_per_second']:.3e} "
+                  f"particle-steps/s: overhead {100 * r['overhead']:+.1f}% ({r['steps_per_window']:.1f} steps/window)")
+
+
+if __name__ == "__main__":
+    main()

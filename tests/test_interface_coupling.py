@@ -1,0 +1,97 @@
+"""The SPH-structure interface (interface.StructureCoupling) on the flexible-gate scene at a coarse resolution:
+per-window force and moment balance, walls riding on the mesh, determinism, exact restarts of implicit
+iterations, and the errors of a wrong set-up."""
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "cases"))
+import flexible_gate  # noqa: E402
+from fem import Newmark  # noqa: E402
+from interface import StructureCoupling  # noqa: E402
+from sphcouple.walls.geometry2d import WallGeometry  # noqa: E402
+from sphcouple.walls.system import WallSystem  # noqa: E402
+
+DX = 0.004
+
+
+def _run(windows, **options):
+    scene, link = flexible_gate.build(DX, packing=None, **options)
+    sim = scene.build()
+    sim.run(windows * link.window, probe_every=link.window)
+    return sim, link, {k: np.asarray(v) for k, v in sim.probe_history.items()}
+
+
+@pytest.mark.parametrize("coupling", ["explicit", "implicit"])
+def test_force_and_moment_balance_every_window(coupling):
+    """sum of nodal loads = sum of mean F_s = -(force of the structure's elements on the fluid, from the fluid's
+    momentum change) to 1e-12 of the force scale, every window; moments of nodal loads and of F_s alike."""
+    sim, link, h = _run(8, coupling=coupling)
+    assert len(h["t"]) == 9
+    scale = np.abs(np.stack([h["fluid_force_x"], h["fluid_force_y"]])).max()
+    assert scale > 10.0  # the hydrostatic push on the gate, about 80 N/m
+    for d in "xy":
+        assert np.abs(h[f"mesh_load_{d}"] - h[f"fluid_force_{d}"]).max() <= 1e-12 * scale
+        assert np.abs(h[f"fluid_force_{d}"] + h[f"wall_force_on_fluid_{d}"]).max() <= 1e-12 * scale
+    assert np.abs(h["moment_mesh"] - h["moment_fluid"]).max() <= 1e-12 * np.abs(h["moment_fluid"]).max()
+    if coupling == "implicit":
+        assert h["coupling_iterations"][1:].min() >= 2
+
+
+def test_walls_ride_on_the_mesh():
+    """At the end of a converged implicit window the structure's vertex particles sit at the mesh's split points
+    and move with its velocity (consistent mapping, to the coupling tolerance), the other walls have not moved."""
+    sim, link, h = _run(3, coupling="implicit", tolerance=1e-10, max_iterations=60)
+    walls = sim.fluid.walls
+    pts, vel = link.wetted.coordinates(link.k), link.wetted.velocities(link.k)
+    u = link.structure.u
+    assert np.abs(walls.vpos[link._vertices, :2] - pts).max() <= 1e-8 * np.abs(u).max()
+    assert np.abs(walls.vvel[link._vertices, :2] - vel).max() <= 1e-8 * np.abs(vel).max()
+    others = np.setdiff1d(np.arange(len(walls.vpos)), link._vertices.ravel())
+    assert np.array_equal(walls.vpos[others, :2], walls.geometry.vertices[others])
+    assert np.abs(link.structure.u).max() > 1e-7  # the gate has moved
+
+
+def test_same_scene_same_numbers():
+    """Deterministic: two runs of the same scene give bit-identical probes."""
+    _, _, a = _run(3, coupling="implicit")
+    _, _, b = _run(3, coupling="implicit")
+    for k in a:
+        assert np.array_equal(a[k], b[k]), k
+
+
+def test_restore_state_continues_bit_identically():
+    """Simulation.save_state / restore_state (what an implicit window does every iteration) put the fluid and
+    its walls back exactly: the repeated window gives the same particles to the last bit."""
+    scene, link = flexible_gate.build(DX, packing=None)
+    sim = scene.build()
+    sim.run(2 * link.window)
+    saved, structure, v_last = sim.save_state(), link.structure.state(), link._v_last.copy()
+    link.advance(sim)
+    first = sim.fluid.pos.copy(), sim.fluid.rho.copy(), sim.fluid.walls.force.copy()
+    sim.restore_state(saved)
+    link.structure.set_state(structure)
+    link.integrator.accept()
+    link._v_last = v_last
+    link.advance(sim)
+    assert np.array_equal(first[0], sim.fluid.pos) and np.array_equal(first[1], sim.fluid.rho)
+    assert np.array_equal(first[2], sim.fluid.walls.force)
+
+
+def test_set_up_errors():
+    """A wall that does not contain the wetted boundary, a wrong integrator step, a prescribed wall motion."""
+    scene, link = flexible_gate.build(DX, packing=None)
+    walls = WallSystem(WallGeometry().add_open_tank((0.0, 0.0), (0.2, 0.3), DX).finish())
+    scene.walls = walls
+    scene.fluids = [scene.fluids[0]]
+    with pytest.raises(ValueError, match="no vertex at the wetted boundary"):
+        scene.build()
+    s = link.structure
+    with pytest.raises(ValueError, match="dt = window"):
+        StructureCoupling(link.wetted, DX, 1e-4, integrator=Newmark(s, 2e-4))
+    with pytest.raises(ValueError, match="window must be a positive"):
+        StructureCoupling(link.wetted, DX, 0.0)
+    with pytest.raises(ValueError, match="unknown coupling scheme"):
+        StructureCoupling(link.wetted, DX, 1e-4, scheme="gauss-seidel")
