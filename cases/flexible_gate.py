@@ -93,7 +93,9 @@ def build(dx, coupling="explicit", window=None, relaxation="iqn-ils", density_fa
            .add_polyline(np.vstack([chain, plate]), dx, fluid_side="right", closed=True, name="gate").finish())
     tip = (0.5 * (x0 + x1), y0)
     probes = [MaxSpeed(), Energies(), GateProbe(link, tip)]
-    scene = water_scene(geo, dx, WATER_WIDTH, WATER_HEIGHT, probes, u_max=u_max, lower=(0.0, 0.0),
+    # the block starts dx/2 off the floor, the tank wall and the gate face: the vertex particles own that strip
+    # (volume dx^2 gamma_v); a block flush with the walls overfills it and F_s/|s| comes out 5-9% above p_s
+    scene = water_scene(geo, dx, WATER_WIDTH - 0.5 * dx, WATER_HEIGHT, probes, u_max=u_max,
                         coupling=link, **options)
     return scene, link
 

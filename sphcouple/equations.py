@@ -7,8 +7,9 @@ threads or time integration.
 """
 import numpy as np
 from numba import njit
+from scipy.spatial import cKDTree
 
-from .kernels import kernel_dfdq_over_q
+from .kernels import kernel_dfdq_over_q, kernel_f
 
 
 @njit(cache=True, inline="always")
@@ -33,7 +34,7 @@ def morris_viscosity_coefficient(mu, V_b, inv_rho_a, F):
 
     With mu = rho0 nu and V_b = m_b/rho_b the pair's acceleration is  c * (v_a - v_b)  with
     c = 2 mu F V_b / rho_a (Morris et al. 1997, J. Comput. Phys. 136:214); m_a c is symmetric in a, b.
-    The fluid passes mu = kappa rho0 nu, kappa the lattice normalisation of the sum (`morris_lattice_factor`).
+    The fluid's kernel gradient carries the lattice normalisation kappa (`particle_lattice_factor`), so mu = rho0 nu.
     """
     return 2.0 * mu * F * V_b * inv_rho_a
 
@@ -56,6 +57,49 @@ def morris_lattice_factor(kernel, dim, h_over_dx):
     r = r[(r > 0.0) & (r < 2.0 * h)]
     F = kernel.alpha(dim) / h ** (dim + 2) * np.array([kernel_dfdq_over_q(kernel.kind, q) for q in r / h])
     return dim / float(-(r**2 * F).sum())
+
+
+def particle_lattice_factor(kernel, dim, h, positions, volumes, periodic, lower, length):
+    """kappa = dim / (-sum_b V_b r_ab^2 F_ab), the median over the particles whose support is full (Shepard sum
+    sum_b V_b w_ab within 0.5% of its largest value: no wall, free surface or region edge cuts it), on the
+    particles the run starts from (after packing, which also moves the bulk lattice: 0.987 -> 0.979 in the tank).
+
+    The same ratio as `morris_lattice_factor`, measured on the scene's own lattice (a hexagonal lattice stretched
+    to fill its box is neither the square reference nor isotropic: 1.021 for the 20-row tank, 1.015 for the ideal
+    hexagonal lattice, 1.0268 square, h/dx 1.3, Wendland C2). It is the second moment M = -sum_b V_b r (x) r F
+    that makes the bulk sums G{p} = M grad p and D{v} = M : grad v for linear fields, and the traction the lattice
+    transmits across a plane under a uniform pressure p0 is M_nn p0 (pairs crossing it, counted row by row): a
+    wall in equilibrium receives exactly that, so without kappa F_s/|s| = 0.97-0.98 p_s. The fluid multiplies
+    its kernel gradient by kappa (pressure gradient, divergence, Morris Laplacian, delta-SPH) and the walls their
+    grad gamma_as: G^gamma and D^gamma stay skew-adjoint (one constant), a uniform pressure stays force-free where
+    the packing made it so, and the hydrostatic column is in equilibrium at p = rho0 g (H - y).
+    """
+    x = np.asarray(positions, dtype=float)[:, :dim]
+    lo = np.array(lower, dtype=float)[:dim].copy()
+    box = np.ptp(x, axis=0) * 2.0 + 4.0 * h + 1.0
+    shifted = x - x.min(axis=0)
+    for d in range(dim):
+        if periodic[d]:
+            box[d] = length[d]
+            shifted[:, d] = np.mod(x[:, d] - lo[d], length[d])
+    pairs = cKDTree(shifted, boxsize=box).query_pairs(2.0 * h, output_type="ndarray")
+    r = shifted[pairs[:, 0]] - shifted[pairs[:, 1]]
+    for d in range(dim):
+        if periodic[d]:
+            r[:, d] -= box[d] * np.round(r[:, d] / box[d])
+    q = np.linalg.norm(r, axis=1) / h
+    w_norm = kernel.norm(dim, h)
+    F = w_norm / h**2 * np.array([kernel_dfdq_over_q(kernel.kind, v) for v in q])
+    w = w_norm * np.array([kernel_f(kernel.kind, v) for v in q])
+    n = len(x)
+    V = np.asarray(volumes, dtype=float)
+    shepard = V * w_norm * kernel_f(kernel.kind, 0.0)
+    moment = np.zeros(n)
+    for i, j in ((0, 1), (1, 0)):
+        np.add.at(shepard, pairs[:, i], V[pairs[:, j]] * w)
+        np.add.at(moment, pairs[:, i], -V[pairs[:, j]] * F * q**2 * h**2)
+    full = shepard >= (1.0 - 5e-3) * shepard.max()
+    return dim / float(np.median(moment[full]))
 
 
 @njit(cache=True, inline="always")

@@ -8,7 +8,7 @@ import copy
 import numpy as np
 
 from .cells import CellList, gather, gather_rows
-from .equations import morris_lattice_factor
+from .equations import particle_lattice_factor
 from .kernels import kernel_f
 from .rates import fluid_rates, particle_terms, shifting_displacement
 from .state import array_state, set_array_state
@@ -72,10 +72,8 @@ class FluidSystem:
         self.cells = CellList(dim, self.radius + self.skin + shift + reach, periodic, periodic_lower, periodic_upper)
         self._inv_h = 1.0 / self.h
         self._w_norm = kernel.norm(dim, self.h)
-        self._grad_norm = self._w_norm / self.h**2
-        # Morris' sum normalised to the kernel's second moment on the particle lattice (equations.morris_lattice_factor)
-        self.laplacian_factor = morris_lattice_factor(kernel, dim, self.h / self.dx)
-        self._viscosity_arg = self.laplacian_factor * eos.rho0 * viscosity.nu if viscosity is not None else None
+        self.normalise_to_lattice()
+        self._viscosity_arg = eos.rho0 * viscosity.nu if viscosity is not None else None
         self._gravity_arg = gravity.vector() if gravity is not None else None
         self._inv_w_dx = 1.0 / (self._w_norm * kernel_f(kernel.kind, self.dx / self.h))
         self.walls = walls
@@ -92,6 +90,16 @@ class FluidSystem:
         return (c.cell_sorted, c.cell_start, c.seg_count, c.seg_lo, c.seg_hi, c.seg_shift,
                 self.kernel.kind, self._inv_h)
 
+    def normalise_to_lattice(self):
+        """Normalise the kernel gradient of every pair sum (and the walls' grad gamma_as) to the kernel's second
+        moment on the current particles, kappa = `lattice_factor` (`equations.particle_lattice_factor`): G, D and
+        Morris' L alike. Called at construction and by `Scene.build` after packing (which moves the lattice)."""
+        self.lattice_factor = particle_lattice_factor(self.kernel, self.dim, self.h, self.pos, self.mass / self.rho,
+                                                      self.periodic, self.box_lower, self.box_length)
+        self._grad_norm = self.lattice_factor * self._w_norm / self.h**2
+        if getattr(self, "walls", None) is not None:
+            self.walls.kappa = self.lattice_factor
+
     def sort(self):
         """Rebuild the cell list and permute every state array into cell order (no allocation)."""
         order = self.cells.update(self.pos, self.walls.bounds() if self.walls is not None else None)
@@ -106,8 +114,8 @@ class FluidSystem:
         s = self.shifting
         if s is None:
             return
-        shifting_displacement(self.pos, self.rho, self.mass, *self._cell_args(), self._w_norm, self._grad_norm,
-                              self.radius**2, self._inv_w_dx, s.coefficient * self.h**2, s.R, s.n,
+        shifting_displacement(self.pos, self.rho, self.mass, *self._cell_args(), self._w_norm,
+                              self._w_norm / self.h**2, self.radius**2, self._inv_w_dx, s.coefficient * self.h**2, s.R, s.n,
                               s.max_fraction * self.dx, s.surface_threshold, self.shift)
         self.pos += self.shift
 

@@ -4,8 +4,9 @@ They call `rates.fluid_rates` with chosen inputs, so what they return is exactly
 continuity equations use (no second implementation to drift apart):
   G_a{p} = rho_a sum_b m_b (p_a/rho_a^2 + p_b/rho_b^2) grad w_ab   (from dv/dt = -G/rho with p given),
   D_a{v} = -(1/rho_a) sum_b m_b (v_a - v_b) . grad w_ab           (from drho/dt = -rho D),
-  L_a{v} = 2 kappa sum_b V_b (v_a - v_b) (r_ab . grad w_ab) / r_ab^2 (from the viscous term with mu = kappa;
-          kappa = `FluidSystem.laplacian_factor`, the lattice normalisation `equations.morris_lattice_factor`).
+  L_a{v} = 2 sum_b V_b (v_a - v_b) (r_ab . grad w_ab) / r_ab^2 (from the viscous term with mu = 1),
+with grad w_ab the fluid's normalised kernel gradient (kappa = `FluidSystem.lattice_factor` times the kernel's,
+`equations.particle_lattice_factor`).
 Fields are in the fluid's current (cell-sorted) particle order; call after `FluidSystem.sort()`.
 """
 import numpy as np
@@ -43,7 +44,7 @@ def divergence(fluid, v):
 
 def laplacian(fluid, v):
     """L{v}: (N, dim) Morris Laplacian (lattice-normalised) of the vector field v (N, dim)."""
-    acc, _ = _evaluate(fluid, np.zeros(fluid.n), _pad(fluid, v), fluid.laplacian_factor)
+    acc, _ = _evaluate(fluid, np.zeros(fluid.n), _pad(fluid, v), 1.0)
     return fluid.rho[:, None] * acc[:, : fluid.dim]
 
 

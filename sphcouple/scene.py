@@ -194,6 +194,7 @@ class Scene:
             fluid.vel[:, : self.dim] = v
             fluid.rho[:] = r
             fluid.mass[:] = r * volume[fluid.ids]
+            fluid.normalise_to_lattice()
         sim = Simulation(self, fluid, KickDriftKick(), self.time_step, self.probes, coupling=self.coupling)
         if self.walls is not None:
             self._check_inside_walls(fluid)

@@ -24,7 +24,7 @@ def test_skew_adjoint_G_D(dim):
 
 
 def _brute_force(f, p, v):
-    """O(N^2) minimum-image reference of G{p}, D{v}, L{v}."""
+    """O(N^2) minimum-image reference of G{p}, D{v}, L{v} (grad w with the fluid's lattice factor)."""
     n, d, h = f.n, f.dim, f.h
     x = f.pos[:, :d]
     G = np.zeros((n, d))
@@ -40,7 +40,7 @@ def _brute_force(f, p, v):
         m, rho = f.mass[nb], f.rho[nb]
         G[a] = f.rho[a] * ((m * (p[a] / f.rho[a] ** 2 + p[nb] / rho**2))[:, None] * grad).sum(0)
         D[a] = -((m * ((v[a] - v[nb]) * grad).sum(1)).sum()) / f.rho[a]
-        L[a] = 2.0 * f.laplacian_factor * (((m / rho) * F)[:, None] * (v[a] - v[nb])).sum(0)
+        L[a] = 2.0 * (((m / rho) * F)[:, None] * (v[a] - v[nb])).sum(0)
     return G, D, L
 
 

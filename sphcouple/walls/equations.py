@@ -21,8 +21,9 @@ first moment along grad gamma_a (`passes.shear_moment_factors`):
   c_a = (sum_b V_b grad_a w_ab) . grad gamma_a / |grad gamma_a|^2   (1 in the continuum limit, no free constant),
 
 so that sum_s c_a |grad gamma_as| is the first moment the wall term has to cancel, and the operator is exact for a
-linear profile with the particle sums as they are. mu is the viscosity of the particle sums, kappa rho0 nu (kappa:
-the lattice normalisation `sphcouple.equations.morris_lattice_factor`): the boundary term of that same operator.
+linear profile with the particle sums as they are. I (hence grad gamma_as) carries the fluid's lattice factor kappa
+as grad w_ab does (`sphcouple.equations.particle_lattice_factor`), so every boundary term is that of the same
+normalised operator and mu = rho0 nu.
 Both the fluid side (accelerations) and the wall side (element reactions F_s) call `element_pair_terms`, so the
 action and the reaction are the same floating-point numbers.
 """

@@ -22,7 +22,7 @@ def wall_rates(a, c, xa0, ya0, vxa, vya, vza, rho_a, P_a, inv_rho_a, inv_gamma, 
     `walls` is `WallSystem.rate_arguments()`; see `walls.equations` for the element terms.
     """
     (gamma, v_start, v_order, vpos, vvel, vP, vV, vmass, e_start, e_order, ep0, ep1, enorm, evel, erho, eP,
-     mu2, d_min, h, shear, fluid_part) = walls
+     mu2, d_min, h, shear, fluid_part, kappa) = walls
     px = 0.0
     py = 0.0
     pr = 0.0
@@ -49,7 +49,7 @@ def wall_rates(a, c, xa0, ya0, vxa, vya, vza, rho_a, P_a, inv_rho_a, inv_gamma, 
         lo, hi = segment_range(e_start, seg_lo, seg_hi, c, k)
         for j in range(lo, hi):
             s = e_order[j]
-            I = segment_integral(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1])
+            I = kappa * segment_integral(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1])
             if I == 0.0:
                 continue
             nx = enorm[s, 0]
@@ -82,9 +82,10 @@ def fluid_gamma(pos, cell_of, seg_count, seg_lo, seg_hi, seg_shift, e_start, e_o
 
 @njit(cache=True, inline="always")
 def first_moment(a, c, pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind, h, inv_h, grad_norm,
-                 radius2, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, enorm):
+                 radius2, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, enorm, kappa):
     """(m_x, m_y, g_x, g_y) of fluid particle a: the particle sum's first moment m_a = sum_b V_b grad_a w_ab over
-    fluid and vertex particles, and the analytic grad gamma_a = sum_s I_as n_s (equal in the continuum)."""
+    fluid and vertex particles, and the analytic grad gamma_a = sum_s I_as n_s (equal in the continuum), both with
+    the fluid's lattice factor kappa (grad_norm carries it for m_a)."""
     mx = 0.0
     my = 0.0
     gx = 0.0
@@ -111,7 +112,7 @@ def first_moment(a, c, pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift,
         lo, hi = segment_range(e_start, seg_lo, seg_hi, c, k)
         for j in range(lo, hi):
             s = e_order[j]
-            I = segment_integral(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1])
+            I = kappa * segment_integral(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1])
             gx += I * enorm[s, 0]
             gy += I * enorm[s, 1]
     return mx, my, gx, gy
@@ -119,7 +120,8 @@ def first_moment(a, c, pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift,
 
 @njit(cache=True, parallel=True)
 def shear_moment_factors(pos, V, gamma, cell_of, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind, h, inv_h,
-                         grad_norm, radius2, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, enorm, out):
+                         grad_norm, radius2, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, enorm, kappa,
+                         out):
     """c_a = m_a . grad gamma_a / |grad gamma_a|^2 (`first_moment`) for particles near a wall, 1 elsewhere
     (see `walls.equations`)."""
     for a in prange(pos.shape[0]):
@@ -128,7 +130,7 @@ def shear_moment_factors(pos, V, gamma, cell_of, cell_start, seg_count, seg_lo, 
             continue
         mx, my, gx, gy = first_moment(a, cell_of[a], pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind,
                                       h, inv_h, grad_norm, radius2, v_start, v_order, vpos, vV, e_start, e_order,
-                                      ep0, ep1, enorm)
+                                      ep0, ep1, enorm, kappa)
         g2 = gx * gx + gy * gy
         if g2 > 0.0:
             out[a] = (mx * gx + my * gy) / g2
@@ -136,12 +138,12 @@ def shear_moment_factors(pos, V, gamma, cell_of, cell_start, seg_count, seg_lo, 
 
 @njit(cache=True, parallel=True)
 def packing_residual(pos, V, cell_of, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind, h, inv_h, grad_norm,
-                     radius2, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, enorm, out):
+                     radius2, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, enorm, kappa, out):
     """R_a = m_a - grad gamma_a (`first_moment`) of every fluid particle: what `sphcouple.packing` drives to 0."""
     for a in prange(pos.shape[0]):
         mx, my, gx, gy = first_moment(a, cell_of[a], pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind,
                                       h, inv_h, grad_norm, radius2, v_start, v_order, vpos, vV, e_start, e_order,
-                                      ep0, ep1, enorm)
+                                      ep0, ep1, enorm, kappa)
         out[a, 0] = mx - gx
         out[a, 1] = my - gy
 
@@ -174,7 +176,7 @@ def vertex_pressure(vpos, v_cell, pos, p, rho, V, cell_start, seg_count, seg_lo,
 
 @njit(cache=True, parallel=True)
 def element_reactions(pos, vel, rho, P, mass, gamma, fluid_part, cell_start, e_cell, seg_count, seg_lo, seg_hi,
-                      seg_shift, kind, h, ep0, ep1, enorm, evel, erho, eP, mu2, d_min, shear, out):
+                      seg_shift, kind, h, ep0, ep1, enorm, evel, erho, eP, mu2, d_min, shear, kappa, out):
     """F_s = -sum_a m_a f_as: the reaction of every element to the terms it puts on fluid particles.
 
     f_as holds the element's boundary terms and its share of the renormalisation of the fluid-fluid sum A_a
@@ -192,7 +194,7 @@ def element_reactions(pos, vel, rho, P, mass, gamma, fluid_part, cell_start, e_c
             lo, hi = segment_range(cell_start, seg_lo, seg_hi, c, k)
             for a in range(lo, hi):
                 xa, ya, za = shifted(pos, a, seg_shift, c, k, 1.0)  # the image of a next to the element
-                I = segment_integral(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1])
+                I = kappa * segment_integral(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1])
                 if I == 0.0:
                     continue
                 d_as = (xa - ep0[s, 0]) * nx + (ya - ep0[s, 1]) * ny

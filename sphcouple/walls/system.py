@@ -75,7 +75,8 @@ class WallSystem:
         gv = gamma_at(fluid.kernel.kind, fluid.h, self.vpos[:, :2], segs, normals)
         self.vV[:] = fluid.dx**fluid.dim * gv
         self.vmass[:] = fluid.eos.rho0 * self.vV
-        mu = fluid._viscosity_arg if fluid.viscosity is not None else 0.0  # kappa rho0 nu, as the particle sums
+        mu = fluid._viscosity_arg if fluid.viscosity is not None else 0.0  # rho0 nu, as the particle sums
+        self.kappa = fluid.lattice_factor  # grad gamma_as carries the fluid's lattice factor, as grad w_ab does
         self.mu2 = 2.0 * mu if self.slip == "no-slip" else 0.0
         self.d_min = 0.5 * fluid.dx
         g = fluid.gravity.vector() if fluid.gravity is not None else (0.0, 0.0, 0.0)
@@ -158,7 +159,8 @@ class WallSystem:
         c = fluid.cells
         return (c.cell_sorted, c.cell_start, c.seg_count, c.seg_lo, c.seg_hi, c.seg_shift, fluid.kernel.kind,
                 fluid.h, fluid._inv_h, fluid._grad_norm, fluid.radius**2, self.vbins.cell_start, self.vbins.order,
-                self.vpos, self.vV, self.ebins.cell_start, self.ebins.order, self.ep0, self.ep1, self.enorm)
+                self.vpos, self.vV, self.ebins.cell_start, self.ebins.order, self.ep0, self.ep1, self.enorm,
+                self.kappa)
 
     def _density(self, p_force):
         """rho from the momentum-equation pressure (p + p_back), kept above the cavitation limit."""
@@ -170,7 +172,7 @@ class WallSystem:
         """The tuple `rates.fluid_rates` takes as `walls` (see `passes.wall_rates`)."""
         return (self.gamma, self.vbins.cell_start, self.vbins.order, self.vpos, self.vvel, self.vP, self.vV,
                 self.vmass, self.ebins.cell_start, self.ebins.order, self.ep0, self.ep1, self.enorm, self.evel,
-                self.erho, self.eP, self.mu2, self.d_min, self.h, self.shear, self.fluid_part)
+                self.erho, self.eP, self.mu2, self.d_min, self.h, self.shear, self.fluid_part, self.kappa)
 
     # --- forces ---------------------------------------------------------------------------------------
     def compute_forces(self, fluid, vel, rho):
@@ -188,7 +190,7 @@ class WallSystem:
                           cells.cell_start,
                           self.ebins.cell_of, *seg, fluid.kernel.kind, fluid.h, self.ep0, self.ep1,
                           self.enorm, self.evel, self.erho, self.eP, self.mu2, self.d_min, self.shear,
-                          self.eforce)
+                          self.kappa, self.eforce)
         vertex_reactions(fluid.pos, vel, rho, fluid.p_rho2, fluid.vol, fluid.mass, self.gamma, cells.cell_start,
                          self.vbins.cell_of, *seg, fluid.kernel.kind, fluid._inv_h, fluid._grad_norm,
                          fluid.radius**2, fluid._viscosity_arg, self.vpos, self.vvel, self.vP, self.vV, self.vmass,
