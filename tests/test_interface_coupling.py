@@ -17,10 +17,11 @@ from sphcouple.walls.system import WallSystem  # noqa: E402
 DX = 0.004
 
 
-def _run(windows, **options):
+def _run(windows=None, t_end=None, **options):
+    """Build the gate at DX (no packing: faster set-up) and run `windows` windows or to `t_end`."""
     scene, link = flexible_gate.build(DX, packing=None, **options)
     sim = scene.build()
-    sim.run(windows * link.window, probe_every=link.window)
+    sim.run(t_end if t_end is not None else windows * link.window, probe_every=link.window)
     return sim, link, {k: np.asarray(v) for k, v in sim.probe_history.items()}
 
 
@@ -95,3 +96,43 @@ def test_set_up_errors():
         StructureCoupling(link.wetted, DX, 0.0)
     with pytest.raises(ValueError, match="unknown coupling scheme"):
         StructureCoupling(link.wetted, DX, 1e-4, scheme="gauss-seidel")
+
+
+def test_rigid_limit_hydrostatic_force_and_static_deflection():
+    """A gate 1000 times stiffer: the water stays at rest, the mean horizontal force on the gate over the second
+    half of 0.2 s equals rho g int_c^(c+L) (H - y) dy within 1%, and the mean tip displacement equals a static
+    FE solve under that hydrostatic traction (and the gate's weight) within 2%."""
+    from fem import solve_static
+
+    scene, link = flexible_gate.build(DX, coupling="implicit", stiffness_factor=1e3)
+    sim = scene.build()
+    T = 0.2
+    sim.run(T, probe_every=link.window)
+    h = {k: np.asarray(v) for k, v in sim.probe_history.items()}
+    late = h["t"] > T / 2
+    c, L, H, g = 0.5 * DX, flexible_gate.GATE_LENGTH, flexible_gate.WATER_HEIGHT, flexible_gate.G
+    force = flexible_gate.RHO0 * g * (H * L - ((c + L) ** 2 - c ** 2) / 2)
+    assert abs(h["fluid_force_x"][late].mean() / force - 1.0) <= 0.01
+    assert h["umax"][late].max() <= 0.02 * np.sqrt(g * H)
+    # the static solve: pressure rho g (H - y) on the upstream face, split finely
+    s, w = link.structure, link.wetted
+    pts = w.reference_coordinates(20)
+    a, b = pts[:, :-1], pts[:, 1:]
+    mid, seg = 0.5 * (a + b), b - a
+    upstream = np.abs(mid[..., 0] - flexible_gate.WATER_WIDTH) < 1e-12
+    p = flexible_gate.RHO0 * g * (H - mid[..., 1]) * upstream
+    outward = np.stack([seg[..., 1], -seg[..., 0]], axis=-1)      # the structure is on the left of the chain
+    s.u[:] = 0.0
+    w.apply_facet_forces((-p[..., None] * outward).reshape(-1, 2))
+    solve_static(s)
+    static_tip = w.displacement_at(np.array([[flexible_gate.WATER_WIDTH + 0.5 * flexible_gate.GATE_THICKNESS, c]]))
+    assert abs(h["tip_x"][late].mean() / static_tip[0, 0] - 1.0) <= 0.02
+
+
+def test_work_of_the_fluid_equals_work_received_by_the_structure():
+    """Implicit coupling over the gate's first swing (0.06 s, tip moving about 20 mm): the work of the fluid's
+    element forces on the moving elements (fluid side) and the work of the nodal loads on the structure's
+    displacements (structure side) agree within 1% of the latter."""
+    sim, link, h = _run(t_end=0.06, coupling="implicit")
+    assert h["tip_x"][-1] > 0.005
+    assert abs(h["work_fluid"][-1] - h["work_structure"][-1]) <= 0.01 * abs(h["work_structure"][-1])
