@@ -56,4 +56,4 @@ class Box:
         return pts[self.contains(pts)], dx**self.dim
 
     def __repr__(self):
-        return f"Box({tuple(self.lower)}, {tuple(self.upper)})"
+        return f"Box({tuple(self.lower.tolist())}, {tuple(self.upper.tolist())})"

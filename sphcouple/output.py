@@ -11,22 +11,25 @@ A :class:`ResultWriter` owns one output directory and writes four files into it:
 ``probes.csv``
     One row per probe sample; the header is the first row's keys, in order. Floats are
     written with 12 significant digits, integers exactly. Flushed after every row.
-``fields.h5``
-    Snapshots, one HDF5 group each: ``/<name>/<index:06d>`` with attribute ``t`` and
-    datasets ``positions`` (N, dim) plus one dataset per field, (N,) or (N, k).
+``fields/<name>_<index:06d>.h5``
+    One HDF5 file per snapshot: root attributes ``t``, ``complete``, and datasets
+    ``positions`` (N, dim) plus one dataset per field, (N,) or (N, k).
     Mesh snapshots (:meth:`ResultWriter.snapshot_mesh`) hold ``points`` and one
     ``cells_<type>`` dataset per cell type instead of ``positions``.
     Datasets whose names start with ``_`` exist only for the XDMF description.
-    The file is opened (without HDF5 file locking, so that a viewer holding it open does
-    not stop the run), written and closed for each snapshot, and a snapshot's group
-    gets the attribute ``complete`` last, so a run killed mid-write keeps every earlier
-    snapshot readable.
+    Written under a temporary name and renamed (``os.replace``) when complete: HDF5 does
+    not survive a process killed while it updates a file's metadata, so no file that
+    holds earlier snapshots is ever open for writing.
+``fields.h5``
+    The index: one group per snapshot name (attribute ``kind``) holding one HDF5
+    external link ``<index:06d>`` per snapshot file, so ``f["particles/000010/rho"]``
+    reads as if it were one file. Rewritten atomically after each snapshot.
 ``fields.xdmf``
-    XDMF 3 description of ``fields.h5`` for ParaView (open it with the Xdmf3 reader):
+    XDMF 3 description of the snapshot files for ParaView (open it with the Xdmf3 reader):
     one temporal collection per snapshot name, each step a uniform grid (particles:
     ``Polyvertex`` topology, one vertex cell per particle; meshes: ``Triangle``,
     ``Quadrilateral``, ``Polyline`` or ``Mixed``). Rewritten atomically after each
-    snapshot, so it only ever names snapshots that are complete in ``fields.h5``.
+    snapshot, so it only ever names complete, renamed snapshot files.
 
 Choices made for ParaView:
 
@@ -60,6 +63,7 @@ SUMMARY = "summary.json"
 PROBES = "probes.csv"
 FIELDS_H5 = "fields.h5"
 FIELDS_XDMF = "fields.xdmf"
+FIELDS_DIR = "fields"  # one HDF5 file per snapshot
 RESULT_FILES = (SUMMARY, PROBES, FIELDS_H5, FIELDS_XDMF)
 
 _NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_.\-]*$")  # snapshot and field names
@@ -114,11 +118,12 @@ def _finite_time(t) -> float:
     return t
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
+def _atomic_write(path: Path, write) -> None:
+    """Call write(temporary path) on a temporary file beside path, then rename it to path (atomic)."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
+        write(tmp)
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -126,6 +131,13 @@ def _atomic_write_text(path: Path, text: str) -> None:
         except FileNotFoundError:
             pass
         raise
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    def write(tmp):
+        with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text)
+    _atomic_write(path, write)
 
 
 def _jsonable(obj, path: str, non_finite: list):
@@ -196,8 +208,9 @@ def _attribute_type(arr: np.ndarray) -> str:
 class ResultWriter:
     """Writes one run's results into out_dir (created if needed).
 
-    ``overwrite=True`` deletes earlier result files there (only the four result files);
-    ``overwrite=False`` refuses a directory that already holds any of them.
+    ``overwrite=True`` deletes earlier result files there (only the four result files and
+    the snapshot files in ``fields/``); ``overwrite=False`` refuses a directory that already
+    holds any of them.
     Files appear when first written. Use as a context manager, or call :meth:`close`.
     """
 
@@ -218,17 +231,14 @@ class ResultWriter:
             raise NotADirectoryError(f"out_dir {str(out)!r} exists and is not a directory; "
                                      f"choose a directory path")
         out.mkdir(parents=True, exist_ok=True)
+        snapshot_files = sorted((out / FIELDS_DIR).glob("*.h5"))
         present = [f for f in RESULT_FILES if (out / f).exists()]
-        if present:
-            if not overwrite:
-                raise FileExistsError(
-                    f"{str(out)!r} already holds results ({', '.join(present)}); choose another "
-                    f"output directory, delete those files, or pass overwrite=True")
-            for f in present:
-                (out / f).unlink()
-        for f in RESULT_FILES:  # temporary files left by a writer killed mid-rewrite
-            for tmp in out.glob(f".{f}.*.tmp"):
-                tmp.unlink()
+        present += [f"{FIELDS_DIR}/ ({len(snapshot_files)} snapshot files)"] if snapshot_files else []
+        if present and not overwrite:
+            raise FileExistsError(
+                f"{str(out)!r} already holds results ({', '.join(present)}); choose another "
+                f"output directory, delete those files, or pass overwrite=True")
+        _remove_results(out)
         self.out_dir = out
         self._h5_path = out / FIELDS_H5
         self._xdmf_path = out / FIELDS_XDMF
@@ -268,10 +278,10 @@ class ResultWriter:
                 g.create_dataset("_vertices", data=conn)
             self._write_fields(g, data)
 
-        grp = self._write_group(name, "particles", index, t, write)
+        fname = self._write_snapshot_file(name, "particles", index, t, write)
         topo = (f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}" '
-                f'NodesPerElement="1">{_data_item(FIELDS_H5, grp + "/_vertices", conn)}</Topology>')
-        self._add_grid(name, index, t, topo, "positions", pos, data, grp)
+                f'NodesPerElement="1">{_data_item(fname, "/_vertices", conn)}</Topology>')
+        self._add_grid(name, index, t, topo, "positions", pos, data, fname)
 
     def _coordinates(self, what, a):
         """a as a float (N, dim) array, or a clear error naming `what`."""
@@ -334,18 +344,18 @@ class ResultWriter:
                 g.create_dataset("_mixed", data=mixed)
             self._write_fields(g, data)
 
-        grp = self._write_group(name, "mesh", index, t, write)
+        fname = self._write_snapshot_file(name, "mesh", index, t, write)
         ncells = sum(len(c) for c in blocks.values())
         if mixed is None:
             ctype, c = next(iter(blocks.items()))
             xtype, npc, _ = _CELL_TYPES[ctype]
             extra = f' NodesPerElement="{npc}"' if ctype == "line" else ""
             topo = (f'<Topology TopologyType="{xtype}" NumberOfElements="{ncells}"{extra}>'
-                    f'{_data_item(FIELDS_H5, f"{grp}/cells_{ctype}", c)}</Topology>')
+                    f'{_data_item(fname, f"/cells_{ctype}", c)}</Topology>')
         else:
             topo = (f'<Topology TopologyType="Mixed" NumberOfElements="{ncells}">'
-                    f'{_data_item(FIELDS_H5, grp + "/_mixed", mixed)}</Topology>')
-        self._add_grid(name, index, t, topo, "points", pts, data, grp)
+                    f'{_data_item(fname, "/_mixed", mixed)}</Topology>')
+        self._add_grid(name, index, t, topo, "points", pts, data, fname)
 
     # ------------------------------------------------------------------ probes, summary
     def probe_row(self, row: dict) -> None:
@@ -480,33 +490,39 @@ class ResultWriter:
             ds = g.create_dataset(key, data=a)
             ds.attrs.update(attrs)
 
-    def _write_group(self, name, kind, index, t, write) -> str:
-        path = f"/{name}/{index:06d}"
-        # locking=False: a viewer holding fields.h5 open (ParaView, h5py) must not stop
-        # the run; readers only ever follow fields.xdmf to complete snapshots
-        with h5py.File(self._h5_path, "a", locking=False) as f:
-            if "format" not in f.attrs:
-                f.attrs["format"] = "sphcouple-fields 1"
-                f.attrs["case"] = self.case
-                f.attrs["dim"] = self.dim
-            top = f.require_group(name)
-            top.attrs["kind"] = kind
-            if path in f:  # an incomplete leftover can only come from a crashed writer
-                del f[path]
-            g = f.create_group(path, track_order=True)
-            g.attrs["t"] = t
-            write(g)
-            g.attrs["complete"] = True
-            f.flush()
-        return path
+    def _write_snapshot_file(self, name, kind, index, t, write) -> str:
+        """Write one snapshot file (temporary name, then renamed); returns its path relative to out_dir."""
+        fname = f"{FIELDS_DIR}/{name}_{index:06d}.h5"
 
-    def _add_grid(self, name, index, t, topo, geo_name, geo, data, grp):
+        def write_file(tmp):
+            with h5py.File(tmp, "w", locking=False, track_order=True) as g:
+                g.attrs.update({"t": t, "kind": kind, "name": name})
+                write(g)
+                g.attrs["complete"] = True
+
+        (self.out_dir / FIELDS_DIR).mkdir(exist_ok=True)
+        _atomic_write(self.out_dir / fname, write_file)
+        return fname
+
+    def _write_index(self):
+        """Rewrite fields.h5 atomically: per snapshot name a group of external links to the snapshot files."""
+        def write(tmp):
+            with h5py.File(tmp, "w", locking=False) as f:
+                f.attrs.update({"format": "sphcouple-fields 2", "case": self.case, "dim": self.dim})
+                for name, s in self._series.items():
+                    top = f.create_group(name)
+                    top.attrs["kind"] = s["kind"]
+                    for i, fname in enumerate(s["files"]):
+                        top[f"{i:06d}"] = h5py.ExternalLink(fname, "/")
+        _atomic_write(self._h5_path, write)
+
+    def _add_grid(self, name, index, t, topo, geo_name, geo, data, fname):
         geo_type = "XY" if self.dim == 2 else "XYZ"
         lines = [f'      <Grid Name="{name}_{index:06d}" GridType="Uniform">',
                  f'        <Time Value="{t!r}"/>',
                  f'        {topo}',
                  f'        <Geometry GeometryType="{geo_type}">'
-                 f'{_data_item(FIELDS_H5, f"{grp}/{geo_name}", geo)}</Geometry>']
+                 f'{_data_item(fname, f"/{geo_name}", geo)}</Geometry>']
         for key, a in data.items():
             if a.dtype == np.bool_:
                 a = a.view(np.uint8)
@@ -514,12 +530,14 @@ class ResultWriter:
                 a = np.empty((a.shape[0], 3), a.dtype)  # as stored: padded (shape only)
             lines.append(f'        <Attribute Name={quoteattr(key)} '
                          f'AttributeType="{_attribute_type(a)}" Center="Node">'
-                         f'{_data_item(FIELDS_H5, f"{grp}/{key}", a)}</Attribute>')
+                         f'{_data_item(fname, f"/{key}", a)}</Attribute>')
         lines.append("      </Grid>")
         s = self._series.setdefault(name, {"kind": "particles" if geo_name == "positions"
-                                           else "mesh", "t": t, "grids": []})
+                                           else "mesh", "t": t, "grids": [], "files": []})
         s["t"] = t
         s["grids"].append("\n".join(lines))
+        s["files"].append(fname)
+        self._write_index()
         self._write_xdmf()
 
     def _write_xdmf(self):
@@ -537,17 +555,33 @@ class ResultWriter:
 
 # ----------------------------------------------------------------------------- readers
 
-def _complete_groups(f, name: str, kind: str):
-    if name not in f:
-        raise KeyError(f"no snapshots named {name!r} in {f.filename} (have {sorted(f)})")
-    top = f[name]
-    if top.attrs.get("kind") != kind:
-        other = "read_mesh_snapshots" if kind == "particles" else "read_snapshots"
-        raise ValueError(f"{name!r} holds {top.attrs.get('kind')} snapshots; use {other}")
-    for key in sorted(top):
-        g = top[key]
-        if g.attrs.get("complete", False):
-            yield g
+def _remove_results(out: Path) -> None:
+    """Delete the result files in out, the snapshot files in out/fields (and that folder if left
+    empty), and the temporary files of a writer killed mid-write."""
+    fields = out / FIELDS_DIR
+    doomed = [out / f for f in RESULT_FILES] + list(fields.glob("*.h5"))
+    doomed += [tmp for f in RESULT_FILES for tmp in out.glob(f".{f}.*.tmp")] + list(fields.glob(".*.tmp"))
+    for path in doomed:
+        path.unlink(missing_ok=True)
+    if fields.is_dir() and not any(fields.iterdir()):
+        fields.rmdir()
+
+
+def _complete_groups(out_dir, name: str, kind: str):
+    """Yield the root group of every complete snapshot file listed in fields.h5 under `name`."""
+    out = Path(out_dir)
+    with h5py.File(out / FIELDS_H5, "r") as f:
+        if name not in f:
+            raise KeyError(f"no snapshots named {name!r} in {f.filename} (have {sorted(f)})")
+        top = f[name]
+        if top.attrs.get("kind") != kind:
+            other = "read_mesh_snapshots" if kind == "particles" else "read_snapshots"
+            raise ValueError(f"{name!r} holds {top.attrs.get('kind')} snapshots; use {other}")
+        files = [top.get(key, getlink=True).filename for key in sorted(top)]
+    for fname in files:  # opened by path, not through the link: no search of the working directory
+        with h5py.File(out / fname, "r", locking=False) as g:
+            if g.attrs.get("complete", False):
+                yield g
 
 
 def _read_fields(g, skip) -> dict:
@@ -567,18 +601,16 @@ def _read_fields(g, skip) -> dict:
 
 def read_snapshots(out_dir, name: str = "particles") -> list[tuple[float, np.ndarray, dict]]:
     """[(t, positions, fields)] of every complete particle snapshot, in time order."""
-    with h5py.File(Path(out_dir) / FIELDS_H5, "r") as f:
-        return [(float(g.attrs["t"]), g["positions"][()], _read_fields(g, ("positions",)))
-                for g in _complete_groups(f, name, "particles")]
+    return [(float(g.attrs["t"]), g["positions"][()], _read_fields(g, ("positions",)))
+            for g in _complete_groups(out_dir, name, "particles")]
 
 
 def read_mesh_snapshots(out_dir, name: str = "mesh") -> list[tuple[float, np.ndarray, dict, dict]]:
     """[(t, points, cells, point_fields)] of every complete mesh snapshot, in time order."""
-    with h5py.File(Path(out_dir) / FIELDS_H5, "r") as f:
-        return [(float(g.attrs["t"]), g["points"][()],
-                 {k[len("cells_"):]: g[k][()] for k in g if k.startswith("cells_")},
-                 _read_fields(g, ("points",)))
-                for g in _complete_groups(f, name, "mesh")]
+    return [(float(g.attrs["t"]), g["points"][()],
+             {k[len("cells_"):]: g[k][()] for k in g if k.startswith("cells_")},
+             _read_fields(g, ("points",)))
+            for g in _complete_groups(out_dir, name, "mesh")]
 
 
 def read_probes(out_dir) -> dict[str, np.ndarray]:

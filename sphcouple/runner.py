@@ -2,6 +2,7 @@
 import argparse
 import time
 
+from .guards import check_run_arguments
 from .output import ResultWriter
 
 
@@ -25,6 +26,7 @@ def run_case(sim, *, case, parameters, t_end, out, probe_every=None, snapshot_ev
     `metrics` is a function sim -> dict of named scalar results (errors against references); it is evaluated
     after the run. Returns the summary dict.
     """
+    check_run_arguments(sim.t, t_end, probe_every, snapshot_every)  # before the writer clears `out`
     start = time.perf_counter()
     with ResultWriter(out, case, parameters, sim.fluid.dim) as writer:
         sim.run(t_end, probe_every=probe_every, writer=writer, snapshot_every=snapshot_every, progress=progress)

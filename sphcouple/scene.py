@@ -125,6 +125,9 @@ class Scene:
         if lattice not in ("square", "hexagonal"):
             raise ValueError(f"lattice must be 'square' or 'hexagonal', got {lattice!r}")
         points, volume = region.lattice(self.dx, lattice)  # errors (too thin, hexagonal in 3-D) now, not at build
+        if len(points) == 0:
+            raise ValueError(f"region {region!r} holds no particle on the {lattice} lattice of spacing dx = "
+                             f"{self.dx:g}: reduce dx or enlarge the region")
         self.fluids.append((region, velocity, pressure, points, volume))
         return self
 
@@ -148,12 +151,15 @@ class Scene:
             elif callable(velocity):
                 v = np.asarray(velocity(x), dtype=float)
             else:
-                v = np.broadcast_to(np.asarray(velocity, dtype=float), x.shape).copy()
+                v = np.asarray(velocity, dtype=float)
+                v = np.broadcast_to(v, x.shape).copy() if v.shape in ((), (self.dim,)) else v
             if v.shape != x.shape:
                 raise ValueError(f"velocity for {region!r} has shape {v.shape}, expected {x.shape}")
             p = np.zeros(len(x)) if pressure is None else np.asarray(pressure(x), dtype=float)
             if p.shape != (len(x),):
                 raise ValueError(f"pressure for {region!r} has shape {p.shape}, expected {(len(x),)}")
+            _check_finite_field("velocity", region, v, x)
+            _check_finite_field("pressure", region, p, x)
             vel[mine] = v
             rho[mine] = self.eos.density(p)
         return vel, rho
@@ -174,6 +180,8 @@ class Scene:
         self._check_periodic_fit(pos)
         if len(np.unique(np.round(pos / (1e-6 * self.dx)), axis=0)) != len(pos):
             raise ValueError("fluid regions overlap: particles would sit on top of each other")
+        if self.walls is not None:
+            self._check_fits_walls(pos)
         mass = rho * volume
         lower = self.periodic.lower if self.periodic is not None else np.zeros(self.dim)
         upper = self.periodic.upper if self.periodic is not None else np.ones(self.dim)
@@ -191,13 +199,19 @@ class Scene:
             self._check_inside_walls(fluid)
         return sim
 
+    def _check_fits_walls(self, pos):
+        """The geometric wall checks of `walls.fit`, on the lattice positions (before anything is computed)."""
+        from .walls.fit import check_clear_of_open_ends, check_enclosed
+        check_enclosed(self.walls.geometry, pos)
+        check_clear_of_open_ends(self.walls.geometry, pos, 2.0 * self.h)
+
     def _check_inside_walls(self, fluid):
         g = self.walls.gamma  # inside a wall the shadow formula gives 1 + the kernel mass in the fluid
         bad = np.flatnonzero((g < 0.2) | (g > 1.0 + 1e-9))
         if bad.size:
             x = fluid.pos[bad[0], : self.dim]
             raise ValueError(f"{bad.size} fluid particles lie outside the walls or closer than about dx/2 to them "
-                             f"(first at {tuple(np.round(x, 6))}, gamma = {self.walls.gamma[bad[0]]:.3g}): "
+                             f"(first at {tuple(np.round(x, 6).tolist())}, gamma = {self.walls.gamma[bad[0]]:.3g}): "
                              f"move the fluid regions inside the walls, away from them by dx/2")
 
     def describe(self):
@@ -207,3 +221,12 @@ class Scene:
                 "periodic": list(self.periodic_flags),
                 "effects": {k: repr(v) for k, v in self.effects.items() if v is not None},
                 "packing": dict(self.packing.report or {}, options=repr(self.packing)) if self.packing else None}
+
+
+def _check_finite_field(what, region, values, x):
+    """Raise if an initial field of `region` evaluated at x has a NaN or infinite entry."""
+    bad = ~np.isfinite(values).reshape(len(x), -1).all(axis=1)
+    if bad.any():
+        raise ValueError(f"{what} for {region!r} is not finite (NaN or inf) at {int(bad.sum())} of {len(x)} "
+                         f"particles, the first at {tuple(float(c) for c in x[np.argmax(bad)])}: fix the {what} "
+                         f"function there")

@@ -2,6 +2,7 @@
 import math
 import time
 
+from .guards import BlowUpGuard, blow_up_reason, check_run_arguments
 from .progress import Progress
 
 
@@ -120,8 +121,8 @@ class Simulation:
         snapshot_every: interval between particle snapshots (None: only at start and end);
         progress: show a progress bar (None: only on a terminal).
         """
-        if not (t_end >= self.t):
-            raise ValueError(f"t_end = {t_end!r} lies before the current time {self.t:g}")
+        check_run_arguments(self.t, t_end, probe_every, snapshot_every)
+        guard = BlowUpGuard(self, writer)
         next_probe = self.t
         next_snap = self.t
         eps = 1e-12 * max(1.0, abs(t_end))
@@ -141,16 +142,17 @@ class Simulation:
                 if self.t >= t_end - eps:
                     break
                 start = time.perf_counter()
-                self.step(dt_max=t_end - self.t)
-                self.wall_seconds += time.perf_counter() - start
-                self._check_finite()
+                with guard:  # a blow-up saves the last finite state (snapshot 'last_good') and says where
+                    self.step(dt_max=t_end - self.t)
+                    self.wall_seconds += time.perf_counter() - start
+                    self._check_finite()
                 bar.update(self.t)
         return self
 
     def _check_finite(self):
-        f = self.fluid
-        if not (math.isfinite(float(f.rho.sum())) and math.isfinite(f.v_max) and math.isfinite(f.a_max)):
-            raise FloatingPointError(f"non-finite density or velocity at t = {self.t:.6g} (step {self.steps}): "
+        reason = blow_up_reason(self.fluid)
+        if reason is not None:
+            raise FloatingPointError(f"{reason} at t = {self.t:.6g} (step {self.steps}): "
                                      f"the run has blown up; reduce dt (cfl) or check the scene")
 
     def counts(self):

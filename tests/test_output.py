@@ -47,15 +47,22 @@ def _write(out, dim, frames, name="particles", **kw):
 
 
 def _xdmf_h5_refs(xdmf_path):
-    """(h5 path, Dimensions) of every DataItem in the XDMF file."""
+    """(snapshot file, h5 path, Dimensions) of every DataItem in the XDMF file."""
     root = ET.parse(xdmf_path).getroot()
     refs = []
     for item in root.iter("DataItem"):
         assert item.get("Format") == "HDF"
         fname, h5path = item.text.strip().split(":")
-        assert fname == "fields.h5"
-        refs.append((h5path, tuple(int(d) for d in item.get("Dimensions").split())))
+        assert fname.startswith("fields/") and fname.endswith(".h5")
+        refs.append((fname, h5path, tuple(int(d) for d in item.get("Dimensions").split())))
     return root, refs
+
+
+def _check_refs(out, refs):
+    """Every XDMF reference opens with h5py and has the shape the XDMF says."""
+    for fname, h5path, dims in refs:
+        with h5py.File(out / fname, "r") as f:
+            assert f.attrs["complete"] and f[h5path].shape == dims, (fname, h5path)
 
 
 # ----------------------------------------------------------------------------- snapshots
@@ -151,12 +158,11 @@ def test_xdmf_structure_matches_h5(tmp_path, dim):
     assert collections[2].find("Grid/Topology").get("TopologyType") == "Quadrilateral"
 
     # every reference points at a dataset of exactly that shape
-    with h5py.File(tmp_path / "fields.h5", "r") as f:
-        for h5path, dims in refs:
-            assert f[h5path].shape == dims, h5path
+    _check_refs(tmp_path, refs)
     assert len(refs) == 3 * (2 + 4) + 3 * (2 + 1) + (2 + 1)
     # atomic rewrites leave no temporary files behind
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["fields.h5", "fields.xdmf"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fields", "fields.h5", "fields.xdmf"]
+    assert len(list((tmp_path / "fields").iterdir())) == 3 + 3 + 1
 
 
 def test_mesh_snapshots(tmp_path):
@@ -419,11 +425,10 @@ def test_killed_run_keeps_earlier_snapshots(tmp_path, mode):
 
     # the XDMF names only complete snapshots, and a third-party reader opens it
     _, refs = _xdmf_h5_refs(out / "fields.xdmf")
-    with h5py.File(out / "fields.h5", "r") as f:
-        for h5path, dims in refs:
-            assert f[h5path].shape == dims
+    _check_refs(out, refs)
     with meshio.xdmf.TimeSeriesReader(out / "fields.xdmf") as reader:
-        assert reader.num_steps == len(snaps)
+        # fields.h5 is renamed into place before fields.xdmf: a kill between the two leaves the XDMF one behind
+        assert reader.num_steps in (len(snaps), len(snaps) - 1)
         reader.read_points_cells()
         assert reader.read_data(2)[0] == pytest.approx(0.2)
     np.testing.assert_array_equal(read_probes(out)["p"], [0.0, 1.0, 2.0])

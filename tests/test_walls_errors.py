@@ -15,7 +15,7 @@ def _tank(fluid_inside=True):
 def test_fluid_outside_the_walls():
     scene = Scene(2, 0.05, rho0=1000.0, u_max=1.0, gravity=Gravity((0, -9.81)), walls=_tank(fluid_inside=False))
     scene.add_fluid(Box((0.025, 0.025), (0.975, 0.5)))
-    with pytest.raises(ValueError, match="outside the walls or closer than about dx/2"):
+    with pytest.raises(ValueError, match="outside the walls"):  # inside an obstacle: walls.fit
         scene.build()
 
 

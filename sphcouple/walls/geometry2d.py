@@ -22,6 +22,7 @@ class WallGeometry:
     def __init__(self):
         self._vertices, self._elements, self._wall_id, self._sign, self.names = [], [], [], [], []
         self._shift = []
+        self._kind = []  # per polyline: "open", "closed" or "periodic"
 
     def add_polyline(self, points, dx, fluid_side="left", closed=False, name=None):
         """Add a polyline of points (P, 2), split into elements of length <= dx. Returns self."""
@@ -39,6 +40,7 @@ class WallGeometry:
         lengths = np.linalg.norm(edges, axis=1)
         if np.any(lengths <= 1e-12 * max(1.0, float(lengths.max()))):
             raise ValueError("wall polyline has repeated consecutive points (zero-length edge)")
+        _check_no_repeated_points(pts, 1e-9 * float(lengths.max()))
         wid = len(self.names)
         self.names.append(name or f"wall{wid}")
         base = sum(len(v) for v in self._vertices)
@@ -59,6 +61,7 @@ class WallGeometry:
         self._wall_id.append(np.full(len(e0), wid))
         self._sign.append(np.full(len(e0), 1.0 if fluid_side == "left" else -1.0))
         self._shift.append(np.zeros((len(e0), 2)))
+        self._kind.append("closed" if closed else "open")
         return self
 
     def add_periodic_line(self, y, x0, length, dx, fluid_side="left", name=None):
@@ -80,6 +83,7 @@ class WallGeometry:
         shift = np.zeros((n, 2))
         shift[-1, 0] = length
         self._shift.append(shift)
+        self._kind.append("periodic")
         return self
 
     def add_box(self, lower, upper, dx, fluid_inside=True, name=None):
@@ -154,6 +158,28 @@ class WallGeometry:
         self.vertex_normals = vn / norm[:, None]
         return self
 
+    def open_ends(self):
+        """Free end points of the open polylines, (points (E, 2), the polyline name of each): an end that another
+        polyline passes through (walls joined end to end, a T-junction) is not free."""
+        ends, names = [], []
+        for i, (v, kind, name) in enumerate(zip(self._vertices, self._kind, self.names)):
+            others = [w for j, w in enumerate(self._vertices) if j != i]
+            others = np.concatenate(others) if others else np.zeros((0, 2))
+            for end in (v[0], v[-1]) if kind == "open" else ():
+                if not np.any(np.linalg.norm(others - end, axis=1) < 1e-9 * max(1.0, float(np.abs(end).max()))):
+                    ends.append(end)
+                    names.append(name)
+        return np.array(ends).reshape(-1, 2), names
+
+    def closed_loops(self):
+        """The closed polylines as (vertices (K, 2) counter-clockwise, fluid_inside, name), one tuple each."""
+        loops = []
+        for v, kind, name, sign in zip(self._vertices, self._kind, self.names, self._sign):
+            if kind == "closed":
+                ccw = _signed_area(v) > 0
+                loops.append((v if ccw else v[::-1], ccw == (sign[0] > 0), name))
+        return loops
+
     @property
     def n_elements(self):
         """Number of boundary elements."""
@@ -192,3 +218,19 @@ def _chains(facets):
         closed = len(chain) > 2 and chain[0] in nbrs[chain[-1]] and len(nbrs[start]) == 2
         chains.append((np.array(chain), closed))
     return chains
+
+
+def _signed_area(v):
+    """Shoelace area of the closed polygon v (K, 2): positive when counter-clockwise."""
+    x, y = v[:, 0], v[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def _check_no_repeated_points(pts, tol):
+    """Raise if two points of a polyline (not only consecutive ones) coincide within tol: it touches itself."""
+    keys = np.round(pts / tol).astype(np.int64)
+    _, first, counts = np.unique(keys, axis=0, return_index=True, return_counts=True)
+    if np.any(counts > 1):
+        i = int(first[np.argmax(counts > 1)])
+        raise ValueError(f"wall polyline repeats its point {tuple(pts[i].tolist())}: it touches or folds onto itself; "
+                         f"split it into separate polylines or use closed=True for a loop")
