@@ -7,16 +7,13 @@ steps once per window, and the run ends at the first window end at or after t_en
 taken at window ends, when their interval has elapsed (and at the start and the end). Everything is
 deterministic: the same scene gives the same numbers.
 """
-import math
-
 
 class Every:
     """A recurring event at t0, t0 + interval, ... (sampled at the first window end at or after each), and at
-    the end of the run; `interval` None means only at the start and the end."""
+    the end of the run; `interval` None means only at the start and the end (checked by
+    `guards.check_run_arguments`)."""
 
-    def __init__(self, interval, t0, name):
-        if interval is not None and not (math.isfinite(interval) and interval > 0):
-            raise ValueError(f"{name} must be a positive time interval (or None), got {interval!r}")
+    def __init__(self, interval, t0):
         self.interval = interval
         self.next = t0
 

@@ -3,6 +3,7 @@ import math
 import time
 
 from .clock import Every
+from .guards import BlowUpGuard, blow_up_reason, check_run_arguments
 from .progress import Progress
 
 
@@ -136,10 +137,9 @@ class Simulation:
         snapshot_every: interval between particle snapshots (None: only at start and end);
         progress: show a progress bar (None: only on a terminal).
         """
-        if not (t_end >= self.t):
-            raise ValueError(f"t_end = {t_end!r} lies before the current time {self.t:g}")
-        probes = Every(probe_every, self.t, "probe_every")
-        snapshots = Every(snapshot_every, self.t, "snapshot_every")
+        check_run_arguments(self.t, t_end, probe_every, snapshot_every)
+        guard = BlowUpGuard(self, writer)
+        probes, snapshots = Every(probe_every, self.t), Every(snapshot_every, self.t)
         eps = 1e-12 * max(1.0, abs(t_end))
         if self.coupling is not None:  # stop at the window end reaching t_end
             windows = max(0, math.ceil((t_end - self.t) / self.coupling.window - 1e-9))
@@ -157,12 +157,13 @@ class Simulation:
                 if self.t >= t_end - eps:
                     break
                 start = time.perf_counter()
-                if self.coupling is None:  # a window is one fluid step
-                    self.step(dt_max=t_end - self.t)
-                    self.check_finite()
-                else:
-                    self.coupling.advance(self)
-                self.wall_seconds += time.perf_counter() - start
+                with guard:  # a blow-up saves the last finite state (snapshot 'last_good') and says where
+                    if self.coupling is None:  # a window is one fluid step
+                        self.step(dt_max=t_end - self.t)
+                        self.check_finite()
+                    else:
+                        self.coupling.advance(self)
+                    self.wall_seconds += time.perf_counter() - start
                 bar.update(self.t)
         return self
 
@@ -176,10 +177,10 @@ class Simulation:
             self.coupling.write_snapshot(writer, self.t)
 
     def check_finite(self):
-        """Raise FloatingPointError if the density or the velocity/acceleration extremes are not finite."""
-        f = self.fluid
-        if not (math.isfinite(float(f.rho.sum())) and math.isfinite(f.v_max) and math.isfinite(f.a_max)):
-            raise FloatingPointError(f"non-finite density or velocity at t = {self.t:.6g} (step {self.steps}): "
+        """Raise FloatingPointError if the fluid has blown up (`guards.blow_up_reason`: NaN/inf, or Mach > 1)."""
+        reason = blow_up_reason(self.fluid)
+        if reason is not None:
+            raise FloatingPointError(f"{reason} at t = {self.t:.6g} (step {self.steps}): "
                                      f"the run has blown up; reduce dt (cfl) or check the scene")
 
     def counts(self):
