@@ -1,6 +1,6 @@
 """Dam break through an elastic gate (Antoci, Gallati & Sibilla 2007): two-way SPH-FE coupling (issue 5).
 
-    python cases/flexible_gate.py --dx 0.002 --t-end 0.4 --coupling explicit|implicit --out runs/flexible_gate
+    python cases/flexible_gate.py [--dx 0.002] [--t-end 0.4] [--coupling implicit|explicit] [--out runs/flexible_gate]
 
 Geometry and material as in ../shared/refdata (CSV headers of antoci2007_gate_tip_*): a water column 0.1 m wide and
 0.14 m high at the left of a tank 0.2 m long, held by a rubber gate 0.079 m long and
@@ -14,9 +14,10 @@ Gate: St Venant-Kirchhoff (large rotations), plane strain, P2 triangles on a 2 x
 (rho_inf 0.5: the mesh's high modes, which the fluid would see as wall jitter, are damped; the gate's first mode,
 about 15 Hz, is untouched at omega dt_c ~ 0.02) with the coupling window as its step.
 
-Coupling (`interface.StructureCoupling`): `explicit` (staggered: fluid with the structure's predicted motion,
-then the structure with the fluid's mean forces) or `implicit` (fixed-point iterations per window with IQN-ILS,
-or `--relaxation aitken`); `--density-factor 0.1` gives the light-gate variant.
+Coupling (`interface.StructureCoupling`, docs/interface.md): `implicit` (default: fixed-point iterations per window
+with IQN-ILS, or `--relaxation aitken`, to a relative tolerance 1e-4) or `explicit` (staggered: the fluid on the
+structure's predicted motion, then the structure with the fluid's mean forces); `--density-factor 0.1` gives the
+light-gate variant. Writes fields.h5/.xdmf (particles, wall elements, the gate's mesh) and flexible_gate_tip.png.
 
 probes.csv: t, tip_x, tip_y (displacement of the midpoint of the gate's free end, m), particles_in_gate (fluid
 particles inside the deformed gate: crossings), and the coupling's balance columns (interface.structure_coupling).
@@ -68,7 +69,7 @@ class GateProbe:
         return {"tip_x": float(u[0]), "tip_y": float(u[1]), "particles_in_gate": int(inside.sum())}
 
 
-def build(dx, coupling="explicit", window=None, relaxation="iqn-ils", density_factor=1.0, stiffness_factor=1.0,
+def build(dx, coupling="implicit", window=None, relaxation="iqn-ils", density_factor=1.0, stiffness_factor=1.0,
           clearance=None, tank_length=TANK_LENGTH, rho_inf=0.5, tolerance=1e-4, max_iterations=30, **options):
     """(scene, coupling, tip point) of the gate case; `options` go to `water_scene`. `window` defaults to the
     fluid's CFL step at rest rounded to about 5 steps (the explicit scheme needs a window well below the
@@ -167,7 +168,8 @@ def plot(sim, path):
 
 def main(argv=None):
     parser = case_arguments(__doc__.splitlines()[0], t_end=0.4, dx=0.002)
-    parser.add_argument("--coupling", choices=["explicit", "implicit"], default="explicit")
+    parser.add_argument("--coupling", choices=["explicit", "implicit"], default="implicit",
+                        help="implicit (default: IQN-ILS iterations per window) or explicit (one pass)")
     parser.add_argument("--relaxation", choices=["iqn-ils", "aitken", "constant"], default="iqn-ils")
     parser.add_argument("--window", type=float, default=None, help="coupling window, s (default: about 5 fluid steps)")
     parser.add_argument("--density-factor", type=float, default=1.0, help="gate density factor (0.1: light gate)")

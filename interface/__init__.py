@@ -1,13 +1,13 @@
-"""Coupling layer between the SPH fluid and mesh solvers (filled by the interface issue).
+"""Coupling layer between the SPH fluid and mesh solvers.
 
 ``interface.schemes``: the iteration logic of a coupling window (explicit, fixed-point with constant, Aitken or
 IQN-ILS relaxation), independent of any solver; see docs/coupling.md.
+``interface.StructureCoupling``: a structure's wetted boundary as SPH boundary elements, window-mean element
+forces to the mesh, the mesh's motion back to the walls, balance columns; see docs/interface.md.
 """
 from .schemes import (AitkenRelaxation, ConstantRelaxation, CouplingNotConverged, ExplicitCoupling,
                       FixedPointCoupling, IQNILS, make_scheme)
+from .structure_coupling import StructureCoupling
 
 __all__ = ["ExplicitCoupling", "FixedPointCoupling", "ConstantRelaxation", "AitkenRelaxation", "IQNILS",
-           "CouplingNotConverged", "make_scheme"]
-from .structure_coupling import StructureCoupling  # noqa: E402
-
-__all__ += ["StructureCoupling"]
+           "CouplingNotConverged", "make_scheme", "StructureCoupling"]

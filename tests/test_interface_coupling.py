@@ -66,7 +66,7 @@ def test_same_scene_same_numbers():
 def test_restore_state_continues_bit_identically():
     """Simulation.save_state / restore_state (what an implicit window does every iteration) put the fluid and
     its walls back exactly: the repeated window gives the same particles to the last bit."""
-    scene, link = flexible_gate.build(DX, packing=None)
+    scene, link = flexible_gate.build(DX, packing=None, coupling="explicit")
     sim = scene.build()
     sim.run(2 * link.window)
     saved, structure, v_last = sim.save_state(), link.structure.state(), link._v_last.copy()
