@@ -181,7 +181,8 @@ def main(argv=None):
     scene, link = build(a.dx, coupling=a.coupling, window=a.window, relaxation=a.relaxation,
                         density_factor=a.density_factor, clearance=a.clearance, rho_inf=a.rho_inf)
     sim = scene.build()
-    params = dict(scene.describe(), water=[WATER_WIDTH, WATER_HEIGHT], tank=[TANK_LENGTH, TANK_HEIGHT],
+    params = dict(scene.describe(), water=[WATER_WIDTH, WATER_HEIGHT], rho_water=RHO0, g=G,
+                  tank=[TANK_LENGTH, TANK_HEIGHT],
                   gate=dict(length=GATE_LENGTH, thickness=GATE_THICKNESS, rho=GATE_RHO * a.density_factor,
                             E=GATE_E, nu=GATE_NU, plane="strain", model="St Venant-Kirchhoff, P2",
                             clearance=0.5 * a.dx if a.clearance is None else a.clearance, rho_inf=a.rho_inf),

@@ -29,7 +29,7 @@ def _run(windows=None, t_end=None, **options):
 def test_force_and_moment_balance_every_window(coupling):
     """sum of nodal loads = sum of mean F_s = -(force of the structure's elements on the fluid, from the fluid's
     momentum change) to 1e-12 of the force scale, every window; moments of nodal loads and of F_s alike."""
-    sim, link, h = _run(8, coupling=coupling)
+    _, _, h = _run(8, coupling=coupling)
     assert len(h["t"]) == 9
     scale = np.abs(np.stack([h["fluid_force_x"], h["fluid_force_y"]])).max()
     assert scale > 10.0  # the hydrostatic push on the gate, about 80 N/m
@@ -44,7 +44,7 @@ def test_force_and_moment_balance_every_window(coupling):
 def test_walls_ride_on_the_mesh():
     """At the end of a converged implicit window the structure's vertex particles sit at the mesh's split points
     and move with its velocity (consistent mapping, to the coupling tolerance), the other walls have not moved."""
-    sim, link, h = _run(3, coupling="implicit", tolerance=1e-10, max_iterations=60)
+    sim, link, _ = _run(3, coupling="implicit", tolerance=1e-10, max_iterations=60)
     walls = sim.fluid.walls
     pts, vel = link.wetted.coordinates(link.k), link.wetted.velocities(link.k)
     u = link.structure.u
@@ -133,6 +133,6 @@ def test_work_of_the_fluid_equals_work_received_by_the_structure():
     """Implicit coupling over the gate's first swing (0.06 s, tip moving about 20 mm): the work of the fluid's
     element forces on the moving elements (fluid side) and the work of the nodal loads on the structure's
     displacements (structure side) agree within 1% of the latter."""
-    sim, link, h = _run(t_end=0.06, coupling="implicit")
+    _, _, h = _run(t_end=0.06, coupling="implicit")
     assert h["tip_x"][-1] > 0.005
     assert abs(h["work_fluid"][-1] - h["work_structure"][-1]) <= 0.01 * abs(h["work_structure"][-1])
