@@ -189,6 +189,7 @@ class Scene:
         sim = Simulation(self, fluid, KickDriftKick(), self.time_step, self.probes)
         if self.walls is not None:
             self._check_inside_walls(fluid)
+            self._check_thin_walls(fluid)
         return sim
 
     def _check_inside_walls(self, fluid):
@@ -199,6 +200,15 @@ class Scene:
             raise ValueError(f"{bad.size} fluid particles lie outside the walls or closer than about dx/2 to them "
                              f"(first at {tuple(np.round(x, 6))}, gamma = {self.walls.gamma[bad[0]]:.3g}): "
                              f"move the fluid regions inside the walls, away from them by dx/2")
+
+    def _check_thin_walls(self, fluid):
+        pair = self.walls.first_pair_through_walls(fluid)  # the walls hide their far faces, not fluid particles
+        if pair is not None:
+            xa, xb = fluid.pos[pair[0], : self.dim], fluid.pos[pair[1], : self.dim]
+            raise ValueError(f"fluid particles at {tuple(np.round(xa, 6))} and {tuple(np.round(xb, 6))} are "
+                             f"{np.linalg.norm(xa - xb):.3g} apart on the two sides of a wall: a wall thinner than "
+                             f"2h - dx = {2 * self.h - self.dx:.3g} lets the fluid-fluid sums (reach 2h) act through "
+                             f"it; make the wall thicker, or use dx <= thickness / (2 h_over_dx - 1)")
 
     def describe(self):
         """Parameters for summary.json."""

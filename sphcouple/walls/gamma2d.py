@@ -62,7 +62,8 @@ loses relative digits to cancellation (f is tiny there while its monomials are O
 Scope: r_a must be in the fluid (for a point inside a wall the formula gives 1 + the true integral); a wall of
 finite thickness is fluid on both faces: a particle near one face also counts the fluid beyond the far face
 (that face's elements have sigma = -1 and add back the mass beyond them) -- gamma is then the kernel mass of all the
-fluid within 2h, not only the particle's side; leave the far face's elements out for the one-sided value.
+fluid within 2h, not only the particle's side; leave the far face's elements out for the one-sided value (the wall
+loops do: `visibility` decides which elements a wall hides from a particle; the array conveniences here do not).
 """
 import math
 from fractions import Fraction

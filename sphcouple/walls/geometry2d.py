@@ -16,7 +16,9 @@ class WallGeometry:
     Attributes: `vertices` (K, 2), `elements` (M, 2) vertex indices (e0, e1), `end_shift` (M, 2) added to the
     position of e1 (non-zero only for the element closing a wall across a periodic face), `normals` (M, 2) unit normals into
     the fluid, `lengths` (M,), `centres` (M, 2), `vertex_normals` (K, 2) (mean of the adjacent element normals,
-    normalised), `wall_id` (M,) index of the polyline each element came from, `names` the polylines' names.
+    normalised), `wall_id` (M,) index of the polyline each element came from, `names` the polylines' names,
+    `element_prev` / `element_next` (M,) the neighbouring element through e0 / e1 (-1 at an open polyline's end:
+    the arcs of `visibility`).
     """
 
     def __init__(self):
@@ -152,6 +154,14 @@ class WallGeometry:
             raise ValueError("a wall vertex has opposite normals on its two elements (a zero-thickness fold): "
                              "check the fluid_side of the polylines")
         self.vertex_normals = vn / norm[:, None]
+        m = len(self.elements)
+        self.element_next = np.full(m, -1, dtype=np.int64)
+        self.element_prev = np.full(m, -1, dtype=np.int64)
+        by_start = np.full(k, -1, dtype=np.int64)  # the element leaving each vertex (polylines share no vertex)
+        by_start[self.elements[:, 0]] = np.arange(m)
+        self.element_next[:] = by_start[self.elements[:, 1]]
+        has = self.element_next >= 0
+        self.element_prev[self.element_next[has]] = np.flatnonzero(has)
         return self
 
     @property

@@ -3,7 +3,8 @@ rates, and the reactions on elements and vertices (gather form in every loop: ra
 
 Vertex particles and element centres are binned on the fluid's grid (`cells.PointBins`), so the fluid's
 segment tables find them; the grid's cells are wide enough (radius 2h + half the longest element) for an
-element whose centre is that far to be found.
+element whose centre is that far to be found. Every loop skips the pairs that a wall separates inside the
+support (`visibility`: thin structures), with the same predicate, so that action and reaction stay equal.
 """
 from numba import njit, prange
 
@@ -12,6 +13,7 @@ from ..kernels import kernel_dfdq_over_q, kernel_f
 from ..pairs import pair_vector, particle_pair
 from .equations import element_pair_terms
 from .gamma2d import segment_gamma_deficit, segment_integral
+from .visibility import behind, element_hidden, hidden
 
 
 @njit(cache=True, inline="always")
@@ -19,10 +21,14 @@ def wall_rates(a, c, xa0, ya0, vxa, vya, vza, rho_a, P_a, inv_rho_a, inv_gamma, 
                seg_shift, kind, inv_h, grad_norm, radius2, viscosity, walls):
     """Vertex-particle and boundary-element terms on fluid particle a: (ax, ay, drho), already divided by gamma_a.
 
-    `walls` is `WallSystem.rate_arguments()`; see `walls.equations` for the element terms.
+    `walls` is `WallSystem.rate_arguments()`; see `walls.equations` for the element terms. Vertices and elements
+    that a wall hides from a (`visibility.hidden`) are skipped.
     """
     (gamma, v_start, v_order, vpos, vvel, vP, vV, vmass, e_start, e_order, ep0, ep1, enorm, evel, erho, eP,
-     mu2, d_min, h, shear, fluid_part) = walls
+     mu2, d_min, h, shear, fluid_part) = walls[:21]
+    # the `visibility` tuple is walls[21:] (flat: a parallel loop takes a tuple of arrays, not a nested one), sliced
+    # only where a is flagged (behind an element within 2h): a tuple of arrays built per particle costs ~15% here
+    flagged = walls[21][a] != 0
     px = 0.0
     py = 0.0
     pr = 0.0
@@ -38,7 +44,7 @@ def wall_rates(a, c, xa0, ya0, vxa, vya, vza, rho_a, P_a, inv_rho_a, inv_gamma, 
             rx = xa - vpos[v, 0]
             ry = ya - vpos[v, 1]
             r2 = rx * rx + ry * ry
-            if r2 >= radius2:
+            if r2 >= radius2 or (flagged and hidden(walls[21:], a, xa0, ya0, rx, ry, -1, v)):
                 continue
             F = grad_norm * kernel_dfdq_over_q(kind, (r2 ** 0.5) * inv_h)
             qx, qy, qz, qr = particle_pair(vxa, vya, vza, P_a, inv_rho_a, rx, ry, 0.0, F, vvel, vP, vV, vmass, v,
@@ -50,7 +56,7 @@ def wall_rates(a, c, xa0, ya0, vxa, vya, vza, rho_a, P_a, inv_rho_a, inv_gamma, 
         for j in range(lo, hi):
             s = e_order[j]
             I = segment_integral(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1])
-            if I == 0.0:
+            if I == 0.0 or (flagged and element_hidden(walls[21:], a, xa0, ya0, xa, ya, s)):
                 continue
             nx = enorm[s, 0]
             ny = enorm[s, 1]
@@ -64,31 +70,61 @@ def wall_rates(a, c, xa0, ya0, vxa, vya, vza, rho_a, P_a, inv_rho_a, inv_gamma, 
 
 
 @njit(cache=True, parallel=True)
-def fluid_gamma(pos, cell_of, seg_count, seg_lo, seg_hi, seg_shift, e_start, e_order, ep0, ep1, enorm,
-                kind, h, out):
-    """gamma_a = 1 - sum_s (kernel mass in the shadow of s) for every fluid particle (analytic, `gamma2d`)."""
+def fluid_gamma(pos, look, cell_of, seg_count, seg_lo, seg_hi, seg_shift, e_start, e_order, ep0, ep1, enorm,
+                kind, h, vis, out, out_all):
+    """gamma_a = 1 - sum_s (kernel mass in the shadow of s) for every fluid particle (analytic, `gamma2d`), over
+    the elements s not hidden from a (`visibility`: the kernel mass of a's side of every wall inside the support),
+    hidden as seen from look[a]: pos itself, or, for vertex particles (`WallSystem.attach`), r_v moved off the wall
+    into the fluid (from r_v itself the segment to the far face of a thin wall crosses nothing).
+
+    Also sets a's visibility flag vis[0][a] (`visibility.behind` for an element with a non-zero shadow: only then
+    can anything be hidden from a) and out_all[a], gamma over every element (out_all may be out): a first sweep
+    over the elements does both, a second one, for flagged particles only, leaves the hidden elements out.
+    """
+    flags = vis[0]
     for a in prange(pos.shape[0]):
         c = cell_of[a]
+        flagged = False
         g = 1.0
-        for k in range(seg_count[c]):
-            xa, ya, za = shifted(pos, a, seg_shift, c, k, -1.0)
-            lo, hi = segment_range(e_start, seg_lo, seg_hi, c, k)
-            for j in range(lo, hi):
-                s = e_order[j]
-                g -= segment_gamma_deficit(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1],
-                                           enorm[s, 0], enorm[s, 1])
+        for sweep in range(2):
+            g = 1.0
+            seen_behind = False
+            for k in range(seg_count[c]):
+                xa, ya, za = shifted(pos, a, seg_shift, c, k, -1.0)
+                lx = look[a, 0] - seg_shift[c, k, 0]
+                ly = look[a, 1] - seg_shift[c, k, 1]
+                lo, hi = segment_range(e_start, seg_lo, seg_hi, c, k)
+                for j in range(lo, hi):
+                    s = e_order[j]
+                    if flagged and element_hidden(vis, a, look[a, 0], look[a, 1], lx, ly, s):
+                        continue
+                    dg = segment_gamma_deficit(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1],
+                                               enorm[s, 0], enorm[s, 1])
+                    if dg != 0.0 and behind(lx, ly, ep0[s, 0], ep0[s, 1], enorm[s, 0], enorm[s, 1]):
+                        seen_behind = True
+                    g -= dg
+            if sweep == 0:
+                out_all[a] = g
+            if flagged or not seen_behind:
+                break
+            flagged = True
+            flags[a] = 1
+        if not flagged:
+            flags[a] = 0
         out[a] = g
 
 
 @njit(cache=True, inline="always")
 def first_moment(a, c, pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind, h, inv_h, grad_norm,
-                 radius2, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, enorm):
+                 radius2, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, enorm, vis):
     """(m_x, m_y, g_x, g_y) of fluid particle a: the particle sum's first moment m_a = sum_b V_b grad_a w_ab over
-    fluid and vertex particles, and the analytic grad gamma_a = sum_s I_as n_s (equal in the continuum)."""
+    fluid and vertex particles, and the analytic grad gamma_a = sum_s I_as n_s (equal in the continuum); vertices
+    and elements hidden from a (`visibility`) left out."""
     mx = 0.0
     my = 0.0
     gx = 0.0
     gy = 0.0
+    flagged = vis[0][a] != 0
     for k in range(seg_count[c]):
         xa, ya, za = shifted(pos, a, seg_shift, c, k, -1.0)
         lo, hi = segment_range(cell_start, seg_lo, seg_hi, c, k)
@@ -103,7 +139,7 @@ def first_moment(a, c, pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift,
         for j in range(lo, hi):
             v = v_order[j]
             rx, ry, rz, r2 = pair_vector(xa, ya, za, vpos, v)
-            if r2 >= radius2:
+            if r2 >= radius2 or (flagged and hidden(vis, a, pos[a, 0], pos[a, 1], rx, ry, -1, v)):
                 continue
             F = vV[v] * grad_norm * kernel_dfdq_over_q(kind, (r2 ** 0.5) * inv_h)
             mx += F * rx
@@ -111,6 +147,8 @@ def first_moment(a, c, pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift,
         lo, hi = segment_range(e_start, seg_lo, seg_hi, c, k)
         for j in range(lo, hi):
             s = e_order[j]
+            if flagged and element_hidden(vis, a, pos[a, 0], pos[a, 1], xa, ya, s):
+                continue
             I = segment_integral(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1])
             gx += I * enorm[s, 0]
             gy += I * enorm[s, 1]
@@ -119,7 +157,7 @@ def first_moment(a, c, pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift,
 
 @njit(cache=True, parallel=True)
 def shear_moment_factors(pos, V, gamma, cell_of, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind, h, inv_h,
-                         grad_norm, radius2, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, enorm, out):
+                         grad_norm, radius2, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, enorm, vis, out):
     """c_a = m_a . grad gamma_a / |grad gamma_a|^2 (`first_moment`) for particles near a wall, 1 elsewhere
     (see `walls.equations`)."""
     for a in prange(pos.shape[0]):
@@ -128,7 +166,7 @@ def shear_moment_factors(pos, V, gamma, cell_of, cell_start, seg_count, seg_lo, 
             continue
         mx, my, gx, gy = first_moment(a, cell_of[a], pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind,
                                       h, inv_h, grad_norm, radius2, v_start, v_order, vpos, vV, e_start, e_order,
-                                      ep0, ep1, enorm)
+                                      ep0, ep1, enorm, vis)
         g2 = gx * gx + gy * gy
         if g2 > 0.0:
             out[a] = (mx * gx + my * gy) / g2
@@ -136,23 +174,25 @@ def shear_moment_factors(pos, V, gamma, cell_of, cell_start, seg_count, seg_lo, 
 
 @njit(cache=True, parallel=True)
 def packing_residual(pos, V, cell_of, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind, h, inv_h, grad_norm,
-                     radius2, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, enorm, out):
+                     radius2, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, enorm, vis, out):
     """R_a = m_a - grad gamma_a (`first_moment`) of every fluid particle: what `sphcouple.packing` drives to 0."""
     for a in prange(pos.shape[0]):
         mx, my, gx, gy = first_moment(a, cell_of[a], pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind,
                                       h, inv_h, grad_norm, radius2, v_start, v_order, vpos, vV, e_start, e_order,
-                                      ep0, ep1, enorm)
+                                      ep0, ep1, enorm, vis)
         out[a, 0] = mx - gx
         out[a, 1] = my - gy
 
 
 @njit(cache=True, parallel=True)
 def vertex_pressure(vpos, v_cell, pos, p, rho, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift,
-                    kind, inv_h, w_norm, radius2, gx, gy, out):
+                    kind, inv_h, w_norm, radius2, gx, gy, vis, out):
     """Vertex pressure by Shepard interpolation with hydrostatic correction (Ferrand et al. 2013, eq. 52):
 
-    p_v = sum_b V_b w_vb (p_b + rho_b g . (r_v - r_b)) / sum_b V_b w_vb  over fluid particles b (0 if none).
+    p_v = sum_b V_b w_vb (p_b + rho_b g . (r_v - r_b)) / sum_b V_b w_vb  over fluid particles b (0 if none),
+    b from which v is not hidden (`visibility`).
     """
+    flags = vis[0]
     for v in prange(vpos.shape[0]):
         c = v_cell[v]
         num = 0.0
@@ -164,7 +204,7 @@ def vertex_pressure(vpos, v_cell, pos, p, rho, V, cell_start, seg_count, seg_lo,
                 rx = xv - pos[b, 0]
                 ry = yv - pos[b, 1]
                 r2 = rx * rx + ry * ry
-                if r2 >= radius2:
+                if r2 >= radius2 or (flags[b] != 0 and hidden(vis, b, pos[b, 0], pos[b, 1], -rx, -ry, -1, v)):
                     continue
                 wv = V[b] * w_norm * kernel_f(kind, (r2 ** 0.5) * inv_h)
                 num += wv * (p[b] + rho[b] * (gx * rx + gy * ry))
@@ -174,14 +214,16 @@ def vertex_pressure(vpos, v_cell, pos, p, rho, V, cell_start, seg_count, seg_lo,
 
 @njit(cache=True, parallel=True)
 def element_reactions(pos, vel, rho, P, mass, gamma, fluid_part, cell_start, e_cell, seg_count, seg_lo, seg_hi,
-                      seg_shift, kind, h, ep0, ep1, enorm, evel, erho, eP, mu2, d_min, shear, out):
+                      seg_shift, kind, h, ep0, ep1, enorm, evel, erho, eP, mu2, d_min, shear, vis, out):
     """F_s = -sum_a m_a f_as: the reaction of every element to the terms it puts on fluid particles.
 
     f_as holds the element's boundary terms and its share of the renormalisation of the fluid-fluid sum A_a
     (`fluid_part`): A_a / gamma_a = A_a + sum_s (dgamma_as / gamma_a) A_a, with dgamma_as the kernel mass in
     the shadow of s (1 - gamma_a = sum_s dgamma_as). A_a alone is antisymmetric between particles; the rest is
     what the walls do, so sum_s F_s = -sum_a m_a (dv_a/dt - g) to round-off (see `WallSystem.compute_forces`).
+    Pairs hidden by a wall (`visibility`) are skipped, as in the rates.
     """
+    flags = vis[0]
     for s in prange(ep0.shape[0]):
         c = e_cell[s]
         fx = 0.0
@@ -193,7 +235,7 @@ def element_reactions(pos, vel, rho, P, mass, gamma, fluid_part, cell_start, e_c
             for a in range(lo, hi):
                 xa, ya, za = shifted(pos, a, seg_shift, c, k, 1.0)  # the image of a next to the element
                 I = segment_integral(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1])
-                if I == 0.0:
+                if I == 0.0 or (flags[a] != 0 and element_hidden(vis, a, pos[a, 0], pos[a, 1], xa, ya, s)):
                     continue
                 d_as = (xa - ep0[s, 0]) * nx + (ya - ep0[s, 1]) * ny
                 inv_gamma = 1.0 / gamma[a]
@@ -211,8 +253,10 @@ def element_reactions(pos, vel, rho, P, mass, gamma, fluid_part, cell_start, e_c
 
 @njit(cache=True, parallel=True)
 def vertex_reactions(pos, vel, rho, P, V, mass, gamma, cell_start, v_cell, seg_count, seg_lo, seg_hi, seg_shift,
-                     kind, inv_h, grad_norm, radius2, viscosity, vpos, vvel, vP, vV, vmass, out):
-    """R_v = -sum_a m_a f_av: the reaction of every vertex particle to its pair terms on fluid particles."""
+                     kind, inv_h, grad_norm, radius2, viscosity, vpos, vvel, vP, vV, vmass, vis, out):
+    """R_v = -sum_a m_a f_av: the reaction of every vertex particle to its pair terms on fluid particles (hidden
+    pairs skipped, as in the rates)."""
+    flags = vis[0]
     for v in prange(vpos.shape[0]):
         c = v_cell[v]
         fx = 0.0
@@ -224,7 +268,7 @@ def vertex_reactions(pos, vel, rho, P, V, mass, gamma, cell_start, v_cell, seg_c
                 rx = xa - vpos[v, 0]
                 ry = ya - vpos[v, 1]
                 r2 = rx * rx + ry * ry
-                if r2 >= radius2:
+                if r2 >= radius2 or (flags[a] != 0 and hidden(vis, a, pos[a, 0], pos[a, 1], rx, ry, -1, v)):
                     continue
                 F = grad_norm * kernel_dfdq_over_q(kind, (r2 ** 0.5) * inv_h)
                 qx, qy, qz, qr = particle_pair(vel[a, 0], vel[a, 1], vel[a, 2], P[a], 1.0 / rho[a], rx, ry, 0.0, F,
@@ -235,3 +279,21 @@ def vertex_reactions(pos, vel, rho, P, V, mass, gamma, cell_start, v_cell, seg_c
         out[v, 0] = fx
         out[v, 1] = fy
         out[v, 2] = 0.0
+
+
+@njit(cache=True)
+def first_pair_through_walls(pos, cell_of, cell_start, seg_count, seg_lo, seg_hi, seg_shift, radius2, vis):
+    """(a, b): the first pair of fluid particles within 2h that a wall separates (`visibility.hidden` with a point
+    target), or (-1, -1). Such pairs interact through the wall (the fluid-fluid sums know no walls)."""
+    for a in range(pos.shape[0]):
+        if vis[0][a] == 0:
+            continue
+        c = cell_of[a]
+        for k in range(seg_count[c]):
+            xa, ya, za = shifted(pos, a, seg_shift, c, k, -1.0)
+            lo, hi = segment_range(cell_start, seg_lo, seg_hi, c, k)
+            for b in range(lo, hi):
+                rx, ry, rz, r2 = pair_vector(xa, ya, za, pos, b)
+                if r2 < radius2 and b != a and hidden(vis, a, pos[a, 0], pos[a, 1], rx, ry, -1, -1):
+                    return a, b
+    return -1, -1

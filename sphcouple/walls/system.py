@@ -5,8 +5,10 @@ import numpy as np
 
 from ..cells import PointBins
 from .gamma2d import gamma as gamma_at
-from .passes import (element_reactions, fluid_gamma, packing_residual, shear_moment_factors, vertex_pressure,
-                     vertex_reactions)
+from .passes import (element_reactions, first_pair_through_walls, fluid_gamma, packing_residual,
+                     shear_moment_factors, vertex_pressure, vertex_reactions)
+
+VERTEX_OFFSET = 1e-6  # in h: how far off the wall (along its vertex normal) a vertex particle looks from
 
 
 class WallSystem:
@@ -54,6 +56,7 @@ class WallSystem:
         self.vshare = 1.0 / counts
         self.vbins = PointBins(k)
         self.ebins = PointBins(m)
+        self.e_prev, self.e_next = geometry.element_prev, geometry.element_next
         self.ep0[:] = self.vpos[self.e0]
         self.ep1[:] = self.vpos[self.e1] + self.eshift
         self._sign = np.sign(np.einsum("ij,ij->i", geometry.normals, self._raw_normals()[:, :2]))
@@ -62,17 +65,21 @@ class WallSystem:
     # --- set-up -------------------------------------------------------------------------------------
     def attach(self, fluid):
         """Bind to the fluid's kernel, EOS and effects; compute the vertex volumes V_v = dx^d gamma_v (their masses
-        follow their density: m_v = rho_v V_v, so a vertex fills the same volume as the fluid lattice it caps)."""
+        follow their density: m_v = rho_v V_v, so a vertex fills the same volume as the fluid lattice it caps), gamma_v
+        over the elements not hidden from v (`visibility`: a vertex on one face of a thin wall does not count the
+        fluid beyond the other face)."""
         self.kernel, self.h, self.eos = fluid.kernel, fluid.h, fluid.eos
-        segs = np.stack([self.ep0[:, :2], self.ep1[:, :2]], axis=1)
-        normals = self.enorm[:, :2]
+        self.radius2 = (2.0 * fluid.h) ** 2
+        images = [np.zeros(3)]
         for d in range(2):  # periodic images of the elements, so vertices at a periodic face see both sides
             if fluid.periodic[d]:
-                shift = np.zeros(2)
+                shift = np.zeros(3)
                 shift[d] = fluid.box_length[d]
-                segs = np.concatenate([segs, segs + shift, segs - shift])
-                normals = np.concatenate([normals] * 3)
-        gv = gamma_at(fluid.kernel.kind, fluid.h, self.vpos[:, :2], segs, normals)
+                images = [x + sg * shift for x in images for sg in (0.0, 1.0, -1.0)]
+        segs = np.concatenate([np.stack([self.ep0[:, :2], self.ep1[:, :2]], axis=1) + x[:2] for x in images])
+        gv = gamma_at(fluid.kernel.kind, fluid.h, self.vpos[:, :2], segs, np.concatenate([self.enorm[:, :2]] *
+                                                                                          len(images)))
+        gv += self._hidden_vertex_deficits(fluid, np.array(images))
         self.vV[:] = fluid.dx**fluid.dim * gv
         self.vmass[:] = fluid.eos.rho0 * self.vV
         mu = fluid._viscosity_arg if fluid.viscosity is not None else 0.0  # kappa rho0 nu, as the particle sums
@@ -83,6 +90,29 @@ class WallSystem:
         self.gamma = np.ones(fluid.n)
         self.fluid_part = np.zeros((fluid.n, 3))
         self.shear = np.ones(fluid.n)
+        self.flags = np.zeros(fluid.n, dtype=np.uint8)
+
+    def _hidden_vertex_deficits(self, fluid, images):
+        """Sum of the shadow deficits at each vertex particle of the elements hidden from it (seen from r_v moved
+        off the wall along its vertex normal; `passes.fluid_gamma`: gamma without them less gamma over every
+        element, both at r_v), all elements and their periodic `images` (shifts (I, 3)) searched as one cell."""
+        k, m = len(self.vpos), len(self.ep0)
+        apos = self.vpos.copy()
+        apos[:, :2] += VERTEX_OFFSET * fluid.h * self.geometry.vertex_normals
+        one = np.zeros((1, len(images)), dtype=np.int64)
+        cell_of = np.zeros(k, dtype=np.int64)
+        start = np.array([0, m], dtype=np.int64)
+        table = (np.array([len(images)], dtype=np.int64), one, one, images[None, :, :], start, np.arange(m))
+        every, seen = np.empty(k), np.empty(k)
+        fluid_gamma(self.vpos, apos, cell_of, *table, self.ep0, self.ep1, self.enorm, fluid.kernel.kind, fluid.h,
+                    self._visibility(np.zeros(k, dtype=np.uint8), cell_of, table), seen, every)
+        return seen - every
+
+    def _visibility(self, flags, cell_of, table):
+        """The `vis` tuple of `visibility.hidden`: flags and cells of the particles, the cell tables (seg_count,
+        seg_lo, seg_hi, seg_shift, e_start, e_order) that find the elements near them, and the wall's arcs."""
+        return (flags, cell_of, *table, self.ep0, self.ep1, self.e_prev, self.e_next, self.e0, self.e1,
+                self.eshift, self.radius2)
 
     @property
     def max_element_length(self):
@@ -131,14 +161,17 @@ class WallSystem:
             self.gamma = np.ones(fluid.n)
             self.fluid_part = np.zeros((fluid.n, 3))
             self.shear = np.ones(fluid.n)
+            self.flags = np.zeros(fluid.n, dtype=np.uint8)
         seg = (cells.seg_count, cells.seg_lo, cells.seg_hi, cells.seg_shift)
-        fluid_gamma(pos, cells.cell_sorted, *seg, self.ebins.cell_start, self.ebins.order, self.ep0, self.ep1,
-                    self.enorm, fluid.kernel.kind, fluid.h, self.gamma)
+        table = (*seg, self.ebins.cell_start, self.ebins.order)
+        self.vis = self._visibility(self.flags, cells.cell_sorted, table)
+        fluid_gamma(pos, pos, cells.cell_sorted, *table, self.ep0, self.ep1, self.enorm, fluid.kernel.kind, fluid.h,
+                    self.vis, self.gamma, self.gamma)  # sets self.flags
         if not pressures:
             return
         vertex_pressure(self.vpos, self.vbins.cell_of, pos, fluid.p, rho, fluid.vol, cells.cell_start, *seg,
                         fluid.kernel.kind, fluid._inv_h, fluid._w_norm, fluid.radius**2, self.g[0], self.g[1],
-                        self.vp)
+                        self.vis, self.vp)
         self.vrho[:] = self._density(self.vp)
         self.vP[:] = self.vp / self.vrho**2
         self.vmass[:] = self.vrho * self.vV
@@ -158,7 +191,8 @@ class WallSystem:
         c = fluid.cells
         return (c.cell_sorted, c.cell_start, c.seg_count, c.seg_lo, c.seg_hi, c.seg_shift, fluid.kernel.kind,
                 fluid.h, fluid._inv_h, fluid._grad_norm, fluid.radius**2, self.vbins.cell_start, self.vbins.order,
-                self.vpos, self.vV, self.ebins.cell_start, self.ebins.order, self.ep0, self.ep1, self.enorm)
+                self.vpos, self.vV, self.ebins.cell_start, self.ebins.order, self.ep0, self.ep1, self.enorm,
+                self.vis)
 
     def _density(self, p_force):
         """rho from the momentum-equation pressure (p + p_back), kept above the cavitation limit."""
@@ -167,10 +201,10 @@ class WallSystem:
         return eos.rho0 * x ** (1.0 / eos.gamma)
 
     def rate_arguments(self):
-        """The tuple `rates.fluid_rates` takes as `walls` (see `passes.wall_rates`)."""
+        """The tuple `rates.fluid_rates` takes as `walls` (see `passes.wall_rates`), the `visibility` tuple last."""
         return (self.gamma, self.vbins.cell_start, self.vbins.order, self.vpos, self.vvel, self.vP, self.vV,
                 self.vmass, self.ebins.cell_start, self.ebins.order, self.ep0, self.ep1, self.enorm, self.evel,
-                self.erho, self.eP, self.mu2, self.d_min, self.h, self.shear, self.fluid_part)
+                self.erho, self.eP, self.mu2, self.d_min, self.h, self.shear, self.fluid_part) + self.vis
 
     # --- forces ---------------------------------------------------------------------------------------
     def compute_forces(self, fluid, vel, rho):
@@ -187,16 +221,24 @@ class WallSystem:
         element_reactions(fluid.pos, vel, rho, fluid.p_rho2, fluid.mass, self.gamma, self.fluid_part,
                           cells.cell_start,
                           self.ebins.cell_of, *seg, fluid.kernel.kind, fluid.h, self.ep0, self.ep1,
-                          self.enorm, self.evel, self.erho, self.eP, self.mu2, self.d_min, self.shear,
+                          self.enorm, self.evel, self.erho, self.eP, self.mu2, self.d_min, self.shear, self.vis,
                           self.eforce)
         vertex_reactions(fluid.pos, vel, rho, fluid.p_rho2, fluid.vol, fluid.mass, self.gamma, cells.cell_start,
                          self.vbins.cell_of, *seg, fluid.kernel.kind, fluid._inv_h, fluid._grad_norm,
                          fluid.radius**2, fluid._viscosity_arg, self.vpos, self.vvel, self.vP, self.vV, self.vmass,
-                         self.vforce)
+                         self.vis, self.vforce)
         share = self.vforce * self.vshare[:, None]
         np.add(self.eforce, share[self.e0], out=self.force)
         self.force += share[self.e1]
         return self.force
+
+    def first_pair_through_walls(self, fluid):
+        """(a, b) indices of the first two fluid particles within 2h of each other that a wall separates (after
+        `prepare` at the sorted positions), or None: the fluid-fluid sums would let them interact through it."""
+        c = fluid.cells
+        a, b = first_pair_through_walls(fluid.pos, c.cell_sorted, c.cell_start, c.seg_count, c.seg_lo, c.seg_hi,
+                                        c.seg_shift, self.radius2, self.vis)
+        return None if a < 0 else (int(a), int(b))
 
     def snapshot_fields(self):
         """Per-element fields for fields.h5 (at the element centres): p_s, F_s, normal, velocity, length."""
