@@ -44,7 +44,7 @@ def worker(n_fluid, steps, repeats):
         setattr(walls, attr, timed)
     sec = median_step_seconds(sim, steps, repeats)
     per_step = {k: v / (1 + steps * repeats) for k, v in timers.items()}
-    scene.walls = None
+    scene.walls = scene.packing = None  # packing relaxes next to walls: none without them
     bare = scene.build()
     sec_bare = median_step_seconds(bare, steps, repeats)
     n, k = sim.fluid.n, walls.geometry.n_vertices
