@@ -70,17 +70,18 @@ class GateProbe:
 
 
 def build(dx, coupling="implicit", window=None, relaxation="iqn-ils", density_factor=1.0, stiffness_factor=1.0,
-          clearance=None, tank_length=TANK_LENGTH, rho_inf=0.5, tolerance=1e-4, max_iterations=30, **options):
+          clearance=None, tank_length=TANK_LENGTH, rho_inf=0.5, tolerance=1e-4, max_iterations=30, plane="strain",
+          **options):
     """(scene, coupling, tip point) of the gate case; `options` go to `water_scene`. `window` defaults to the
     fluid's CFL step at rest rounded to about 5 steps (the explicit scheme needs a window well below the
     gate's added-mass time); `stiffness_factor` and `density_factor` scale E and the gate's density (rigid
-    limit and light-gate variants); `rho_inf` is the generalised-alpha spectral radius (None: average-acceleration
+    limit and light-gate variants); `plane` is "strain" (a wide plate in cylindrical bending) or "stress"; `rho_inf` is the generalised-alpha spectral radius (None: average-acceleration
     Newmark, which keeps the mesh's undamped high modes, seen by the fluid as wall jitter)."""
     c = 0.5 * dx if clearance is None else clearance
     x0, x1, y0, y1 = WATER_WIDTH, WATER_WIDTH + GATE_THICKNESS, c, c + GATE_LENGTH
     mesh = rectangle(x0, x1, y0, y1, 2, 16, "tri")
     mesh = mesh.with_boundaries({"wet": lambda x: x[1] < y1 - 1e-9 * GATE_LENGTH}, boundaries_only=True)
-    material = StVenantKirchhoff.from_young(GATE_RHO * density_factor, GATE_E * stiffness_factor, GATE_NU)
+    material = StVenantKirchhoff.from_young(GATE_RHO * density_factor, GATE_E * stiffness_factor, GATE_NU, plane)
     gate = Structure(mesh, material, order=2, clamps=("top",), gravity=(0.0, -G))
     u_max = math.sqrt(2 * G * WATER_HEIGHT)
     if window is None:
@@ -173,18 +174,21 @@ def main(argv=None):
     parser.add_argument("--relaxation", choices=["iqn-ils", "aitken", "constant"], default="iqn-ils")
     parser.add_argument("--window", type=float, default=None, help="coupling window, s (default: about 5 fluid steps)")
     parser.add_argument("--density-factor", type=float, default=1.0, help="gate density factor (0.1: light gate)")
+    parser.add_argument("--plane", choices=["strain", "stress"], default="strain",
+                        help="2-D idealisation of the gate (default plane strain: a wide plate in cylindrical bending)")
     parser.add_argument("--rho-inf", type=float, default=0.5, help="generalised-alpha spectral radius (default 0.5)")
     parser.add_argument("--clearance", type=float, default=None, help="gap under the gate's free end (default dx/2)")
     parser.add_argument("--no-plot", action="store_true")
     a = parser.parse_args(argv)
     out = Path(a.out or "runs/flexible_gate")
     scene, link = build(a.dx, coupling=a.coupling, window=a.window, relaxation=a.relaxation,
-                        density_factor=a.density_factor, clearance=a.clearance, rho_inf=a.rho_inf)
+                        density_factor=a.density_factor, clearance=a.clearance, rho_inf=a.rho_inf,
+                        plane=a.plane)
     sim = scene.build()
     params = dict(scene.describe(), water=[WATER_WIDTH, WATER_HEIGHT], rho_water=RHO0, g=G,
                   tank=[TANK_LENGTH, TANK_HEIGHT],
                   gate=dict(length=GATE_LENGTH, thickness=GATE_THICKNESS, rho=GATE_RHO * a.density_factor,
-                            E=GATE_E, nu=GATE_NU, plane="strain", model="St Venant-Kirchhoff, P2",
+                            E=GATE_E, nu=GATE_NU, plane=a.plane, model="St Venant-Kirchhoff, P2",
                             clearance=0.5 * a.dx if a.clearance is None else a.clearance, rho_inf=a.rho_inf),
                   structure=link.structure.counts())
     summary = run_case(sim, case="flexible_gate", parameters=params, t_end=a.t_end, out=out,
