@@ -19,9 +19,12 @@ with IQN-ILS, or `--relaxation aitken`, to a relative tolerance 1e-4) or `explic
 structure's predicted motion, then the structure with the fluid's mean forces); `--density-factor 0.1` gives the
 light-gate variant. Writes fields.h5/.xdmf (particles, wall elements, the gate's mesh) and flexible_gate_tip.png.
 
-probes.csv: t, tip_x, tip_y (displacement of the midpoint of the gate's free end, m), particles_in_gate (fluid
+probes.csv: t, tip_x, tip_y (displacement of the gate's free end at its downstream corner, m: the point the
+reference data's source script tracks, the particle of largest x and smallest y of the gate), mid_x, mid_y (the
+free end's midpoint), particles_in_gate (fluid
 particles inside the deformed gate: crossings), and the coupling's balance columns (interface.structure_coupling).
-summary.json metrics: RMS of tip_x and tip_y against the measured points (interpolated at the measured times),
+summary.json metrics: RMS of tip_x and tip_y (and of mid_x, mid_y) against the measured points (interpolated at the
+measured times),
 beside the same RMS of the three published codes (refdata), the balance residuals and the work agreement.
 """
 import math
@@ -51,28 +54,29 @@ CODES = {"khayyer2018_isph_sph": "Khayyer 2018 ISPH-SPH", "yang2012_sph_fem": "Y
 
 
 class GateProbe:
-    """`tip_x`, `tip_y`: displacement of the free end's midpoint; `particles_in_gate`: fluid particles inside the
-    deformed gate (its wetted outline closed along the clamp)."""
+    """`tip_x`, `tip_y`: displacement of the free end's downstream corner; `mid_x`, `mid_y`: of its midpoint;
+    `particles_in_gate`: fluid particles inside the deformed gate (its wetted outline closed along the clamp)."""
 
-    def __init__(self, coupling, tip):
-        self.coupling, self.tip = coupling, np.asarray([tip], dtype=float)
+    def __init__(self, coupling, corner, mid):
+        self.coupling, self.points = coupling, np.asarray([corner, mid], dtype=float)
 
     def sample(self, sim):
         """Return the tip displacement and the crossing count."""
         from matplotlib.path import Path as Polygon
 
         w = self.coupling.wetted
-        u = w.displacement_at(self.tip)[0]
+        (ux, uy), (mx, my) = w.displacement_at(self.points)
         pts = w.coordinates(self.coupling.k)                        # (facets, k + 1, 2), current positions
         outline = np.vstack([pts[:, :-1].reshape(-1, 2), pts[-1, -1:]])
         inside = Polygon(outline, closed=True).contains_points(sim.positions)
-        return {"tip_x": float(u[0]), "tip_y": float(u[1]), "particles_in_gate": int(inside.sum())}
+        return {"tip_x": float(ux), "tip_y": float(uy), "mid_x": float(mx), "mid_y": float(my),
+                "particles_in_gate": int(inside.sum())}
 
 
 def build(dx, coupling="implicit", window=None, relaxation="iqn-ils", density_factor=1.0, stiffness_factor=1.0,
           clearance=None, tank_length=TANK_LENGTH, rho_inf=0.5, tolerance=1e-4, max_iterations=30, plane="strain",
           **options):
-    """(scene, coupling, tip point) of the gate case; `options` go to `water_scene`. `window` defaults to the
+    """(scene, coupling) of the gate case; `options` go to `water_scene`. `window` defaults to the
     fluid's CFL step at rest rounded to about 5 steps (the explicit scheme needs a window well below the
     gate's added-mass time); `stiffness_factor` and `density_factor` scale E and the gate's density (rigid
     limit and light-gate variants); `plane` is "strain" (a wide plate in cylindrical bending) or "stress"; `rho_inf` is the generalised-alpha spectral radius (None: average-acceleration
@@ -96,8 +100,7 @@ def build(dx, coupling="implicit", window=None, relaxation="iqn-ils", density_fa
     plate = np.array([(x1, PLATE_TOP), (x0, PLATE_TOP)])
     geo = (WallGeometry().add_open_tank((0.0, 0.0), (tank_length, TANK_HEIGHT), dx)
            .add_polyline(np.vstack([chain, plate]), dx, fluid_side="right", closed=True, name="gate").finish())
-    tip = (0.5 * (x0 + x1), y0)
-    probes = [MaxSpeed(), Energies(), GateProbe(link, tip)]
+    probes = [MaxSpeed(), Energies(), GateProbe(link, (x1, y0), (0.5 * (x0 + x1), y0))]
     # the block starts dx/2 off the floor, the tank wall and the gate face: the vertex particles own that strip
     # (volume dx^2 gamma_v); a block flush with the walls overfills it and F_s/|s| comes out 5-9% above p_s
     scene = water_scene(geo, dx, WATER_WIDTH - 0.5 * dx, WATER_HEIGHT, probes, u_max=u_max,
@@ -125,6 +128,7 @@ def metrics(sim):
     out = {}
     for axis in "xy":
         out[f"tip_{axis}_rms"], out[f"tip_{axis}_points"] = rms_against_experiment(h["t"], h[f"tip_{axis}"], axis)
+        out[f"mid_{axis}_rms"] = rms_against_experiment(h["t"], h[f"mid_{axis}"], axis)[0]
         for code in CODES:
             tc, vc = read_series(f"antoci_gate_tip_{axis}_{code}.csv")
             out[f"tip_{axis}_rms_{code}"] = rms_against_experiment(tc, vc, axis)[0]

@@ -125,7 +125,7 @@ def test_rigid_limit_hydrostatic_force_and_static_deflection():
     s.u[:] = 0.0
     w.apply_facet_forces((-p[..., None] * outward).reshape(-1, 2))
     solve_static(s)
-    static_tip = w.displacement_at(np.array([[flexible_gate.WATER_WIDTH + 0.5 * flexible_gate.GATE_THICKNESS, c]]))
+    static_tip = w.displacement_at(np.array([[flexible_gate.WATER_WIDTH + flexible_gate.GATE_THICKNESS, c]]))
     assert abs(h["tip_x"][late].mean() / static_tip[0, 0] - 1.0) <= 0.02
 
 
