@@ -75,7 +75,7 @@ class GateProbe:
 
 def build(dx, coupling="implicit", window=None, relaxation="iqn-ils", density_factor=1.0, stiffness_factor=1.0,
           clearance=None, tank_length=TANK_LENGTH, rho_inf=0.5, tolerance=1e-4, max_iterations=30, plane="strain",
-          **options):
+          path="linear", **options):
     """(scene, coupling) of the gate case; `options` go to `water_scene`. `window` defaults to the
     fluid's CFL step at rest rounded to about 5 steps (the explicit scheme needs a window well below the
     gate's added-mass time); `stiffness_factor` and `density_factor` scale E and the gate's density (rigid
@@ -95,7 +95,7 @@ def build(dx, coupling="implicit", window=None, relaxation="iqn-ils", density_fa
     scheme = {"explicit": ("explicit", {}),
               "implicit": (relaxation, dict(tolerance=tolerance, max_iterations=max_iterations))}[coupling]
     link = StructureCoupling(gate.wetted("wet"), dx, window, integrator=integrator, scheme=scheme[0],
-                             clamp=(0.5 * (x0 + x1), y1), **scheme[1])
+                             clamp=(0.5 * (x0 + x1), y1), path=path, **scheme[1])
     (chain, _), = link.wall_chains
     plate = np.array([(x1, PLATE_TOP), (x0, PLATE_TOP)])
     geo = (WallGeometry().add_open_tank((0.0, 0.0), (tank_length, TANK_HEIGHT), dx)

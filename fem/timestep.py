@@ -40,9 +40,9 @@ class GeneralizedAlpha:
     the amplification matrix is ``rho_inf`` (1: no dissipation, 0: annihilation in one step).
     ``rayleigh=(alpha, beta)`` adds C = alpha M + beta K.  Newton: stop when |du| <= rtol |u1 - u0| + atol
     (norms on the free dofs), at most ``max_iter`` iterations.  ``reuse_jacobian=True`` (nonlinear materials)
-    keeps the factorised Jacobian across iterations and steps (modified Newton) and refactorises only when an
-    iteration contracts |du| by less than half: the same converged state (to rtol), far fewer factorisations
-    when the windows are short (the coupling's case).
+    keeps the factorised Jacobian across iterations and steps (modified Newton); when an iteration contracts |du|
+    by less than half, the rest of that step is full Newton (and its last factorisation is kept): the same
+    converged state (to rtol), far fewer factorisations when the windows are short (the coupling's case).
     """
 
     def __init__(self, structure, dt: float, rho_inf: float = 1.0, *, rayleigh=None,
@@ -134,14 +134,14 @@ class GeneralizedAlpha:
             r0 += self.C @ (af * v0 + (1.0 - af) * v_star)
         # Newton start: u0 (exact in one step for a linear material) or u0 + dt v0 (predictor_start)
         u1 = u0.copy() if (self._lu is not None or not self.predictor_start) else u0 + dt * v0
-        it, du_last = 0, None
+        it, du_last, full = 0, None, False
         while True:
             it += 1
             R = r0 + (self.cm * (s.M @ u1))
             if self.C is not None:
                 R += self.cc * (self.C @ u1)
             R += (1.0 - af) * s.internal_force(u1)
-            lu = self._lu if self._lu is not None else self._nonlinear_factor(u1)
+            lu = self._lu if self._lu is not None else self._nonlinear_factor(u1, fresh=full)
             du = lu.solve(-R[fr])
             u1[fr] += du
             if self._lu is not None:
@@ -150,7 +150,7 @@ class GeneralizedAlpha:
             if norm_du <= self.rtol * np.linalg.norm((u1 - u0)[fr]) + self.atol:
                 break
             if self.reuse_jacobian and du_last is not None and norm_du > 0.5 * du_last:
-                self._reused = None                       # slow contraction: refactorise next iteration
+                full = True                               # slow contraction: full Newton for the rest of this step
             du_last = norm_du
             if it >= self.max_iter:
                 raise RuntimeError(f"Newton did not converge in {self.max_iter} iterations at t = {st['t'] + dt} "
@@ -162,9 +162,9 @@ class GeneralizedAlpha:
         self.newton_iterations.append(it)
         return it
 
-    def _nonlinear_factor(self, u1):
-        """LU of the Jacobian at u1, or the kept one (``reuse_jacobian``)."""
-        if self.reuse_jacobian and self._reused is not None:
+    def _nonlinear_factor(self, u1, fresh=False):
+        """LU of the Jacobian at u1, or the kept one (``reuse_jacobian``, unless ``fresh``)."""
+        if self.reuse_jacobian and self._reused is not None and not fresh:
             return self._reused
         if self._kern is not None:
             lu = splu(self._kern.matrix(self._JMC + (1.0 - self.af) * self._kern.tangent_data(u1)))

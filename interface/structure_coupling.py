@@ -3,11 +3,11 @@
 The wetted facets of the mesh are SPH boundary elements: each facet is split into k equal sub-elements (in the
 facet parameter s) of length <= dx, whose end points are vertex particles. One coupling window [t0, t1]:
 
-    x = (u, v) of the wetted dofs at t1, guessed from the last window's mean acceleration (`_predict`)
+    x = (u1 - u0, dt_c v1) of the wetted dofs, guessed from the last window's mean acceleration (`_predict`)
     repeat (the scheme: explicit = once; implicit = fixed-point iterations, Aitken or IQN-ILS):
-        fluid, from its state at t0: the vertex particles follow the cubic Hermite path between the structure's
-            (position, velocity) at t0 and those of x at t1 (consistent mapping; for average-acceleration Newmark
-            the path is the structure's own quadratic one), sub-cycling with its own dt clipped to t1, while
+        fluid, from its state at t0: the vertex particles move from the structure's position at t0 to that of x
+            at t1 (consistent mapping; `path`: straight at the mean velocity, or the cubic Hermite through both
+            ends' velocities), sub-cycling with its own dt clipped to t1, while
             the impulse of each element's reaction F_s is summed with the trapezoidal rule of the kick-drift-kick
             integrator (the exact momentum the fluid gave away)
         structure, from its accepted state at t0: facet loads = mean F_s over the window, mapped conservatively
@@ -20,7 +20,8 @@ the fluid puts on the structure), `mesh_load_*` (sum of the nodal loads the mesh
 (the force of the structure's elements on the fluid, measured from the fluid's momentum:
 dP/dt - M g + (mean F_s of the other walls)), `moment_fluid` (of the mean F_s at their sub-elements' mean points)
 and `moment_mesh` (of the nodal loads at the nodes), both about the clamp and in the window-end configuration,
-`power_fluid` (mean of sum F_s . v_s over the window, the fluid's side), `power_structure` (f_load . du / dt_c,
+`power_fluid` (the window's sum over fluid steps of each element's impulse times its path velocity at the step's
+middle, over dt_c: the fluid's side), `power_structure` (f_load . du / dt_c,
 the structure's side), their running integrals `work_fluid`, `work_structure`, `energy_structure` (kinetic +
 strain) and `hamiltonian_fluid`, with `coupling_iterations` and `coupling_residual`.
 """
@@ -45,20 +46,28 @@ class StructureCoupling:
     scheme : "explicit", "constant", "aitken" or "iqn-ils" (`interface.schemes.make_scheme`), or a scheme object;
         `scheme_options` go to make_scheme (tolerance, max_iterations, omega0, ...).
     clamp : point about which moments are taken (default: the mean position of the clamped dofs' nodes).
+    path : how the vertex particles move inside a window: "linear" (default: straight from the t0 to the t1
+        position at the mean velocity (x1 - x0)/dt_c, so the fluid's work sum F_s . v_s dt equals the structure's
+        F . du exactly and the mesh's velocity noise never reaches the fluid) or "hermite" (the cubic through
+        both ends' positions and velocities: smoother, but it passes the integrator's velocity oscillations of a
+        light structure to the fluid).
 
     The walls of the scene must contain `wall_chains` (reference positions, fluid on the right of the travel
     direction): build them with `WallGeometry.add_polyline(points, dx, fluid_side="right")`, alone or joined to
     rigid walls; `attach` finds the vertices and elements by position.
     """
 
-    def __init__(self, wetted, dx, window, *, integrator=None, scheme="explicit", clamp=None, **scheme_options):
+    def __init__(self, wetted, dx, window, *, integrator=None, scheme="explicit", clamp=None, path="linear",
+                 **scheme_options):
         if wetted.dim != 2:
             raise NotImplementedError("the SPH walls are 2-D: couple a 2-D structure")
         if not (math.isfinite(dx) and dx > 0):
             raise ValueError(f"dx must be positive, got {dx!r}")
         if not (math.isfinite(window) and window > 0):
             raise ValueError(f"the coupling window must be a positive time, got {window!r}")
-        self.wetted, self.structure, self.window = wetted, wetted.structure, float(window)
+        if path not in ("linear", "hermite"):
+            raise ValueError(f"path must be 'linear' or 'hermite', got {path!r}")
+        self.wetted, self.structure, self.window, self.path = wetted, wetted.structure, float(window), path
         ref = wetted.reference_coordinates(1)
         longest = float(np.linalg.norm(ref[:, 1] - ref[:, 0], axis=1).max())
         self.k = max(1, math.ceil(longest / dx - 1e-9))
@@ -156,40 +165,51 @@ class StructureCoupling:
         return self._ref + w.split_values(u, self.k).reshape(-1, 2), w.split_values(v, self.k).reshape(-1, 2)
 
     def _motion(self, t):
-        """Vertex positions and velocities at time t (`WallSystem.motion`): the cubic Hermite path of the split
-        points over the window, the other vertices at rest."""
+        """Vertex positions and velocities at time t (`WallSystem.motion`): the split points on their path over
+        the window (`path`), the other vertices at rest."""
         dt = self.window
         tau = (t - self._t0) / dt
         (p0, v0), (p1, v1) = self._start, self._end
-        h00, h10, h01, h11 = 2 * tau**3 - 3 * tau**2 + 1, tau**3 - 2 * tau**2 + tau, 3 * tau**2 - 2 * tau**3, tau**3 - tau**2
-        g00, g10, g11 = (6 * tau**2 - 6 * tau) / dt, 3 * tau**2 - 4 * tau + 1, 3 * tau**2 - 2 * tau
         pos = self._base.copy()
         vel = np.zeros_like(pos)
+        if self.path == "linear":
+            pos[self._flat] = p0 + tau * (p1 - p0)
+            vel[self._flat] = (p1 - p0) / dt
+            return pos, vel
+        h00, h10, h01, h11 = 2 * tau**3 - 3 * tau**2 + 1, tau**3 - 2 * tau**2 + tau, 3 * tau**2 - 2 * tau**3, tau**3 - tau**2
+        g00, g10, g11 = (6 * tau**2 - 6 * tau) / dt, 3 * tau**2 - 4 * tau + 1, 3 * tau**2 - 2 * tau
         pos[self._flat] = h00 * p0 + h10 * dt * v0 + h01 * p1 + h11 * dt * v1
         vel[self._flat] = g00 * (p0 - p1) + g10 * v0 + g11 * v1
         return pos, vel
 
+    def element_velocities(self, t):
+        """Velocities (n_facets k, 2) of the structure's elements on their path at time t (mean of their ends)."""
+        vel = self._motion(t)[1][self._vertices]                          # (n_facets, k + 1, 2)
+        return 0.5 * (vel[:, :-1] + vel[:, 1:]).reshape(-1, 2)
+
     # --- one window ---------------------------------------------------------------------------------------
     def _x(self):
-        """The scheme's interface vector: the structure's (u, v) on the wetted dofs."""
+        """The scheme's interface vector: the window's displacement of the wetted dofs and dt_c times their
+        velocity, (u1 - u0, dt_c v1), both lengths moved in a window, so that the residual |x~ - x| / |x~| measures
+        the window's motion (u itself would hide it, and v in m/s would swamp it)."""
         s = self.structure
-        return np.concatenate([s.u[self._dofs], s.v[self._dofs]])
+        return np.concatenate([s.u[self._dofs] - self._u0, self.window * s.v[self._dofs]])
 
     def _predict(self):
         """The window-end guess of the interface vector: second order in the mean accelerations of the wetted dofs
         over the last window, u0 + dt v0 + dt^2/2 a_mean, v0 + dt a_mean (Piperno & Farhat 2001; the Newmark
         acceleration a0 would carry the undamped high modes of the mesh into the fluid)."""
         s, dt = self.structure, self.window
-        u0, v0 = s.u[self._dofs], s.v[self._dofs]
+        v0 = s.v[self._dofs]
         a = (v0 - self._v_last) / dt if self._v_last is not None else np.zeros_like(v0)
         self._v_last = v0.copy()
-        return np.concatenate([u0 + dt * v0 + 0.5 * dt * dt * a, v0 + dt * a])
+        return np.concatenate([dt * v0 + 0.5 * dt * dt * a, dt * (v0 + dt * a)])
 
     def _end_state(self, x):
         """Split-point (positions, velocities) at the window end from an interface vector x."""
         s, n = self.structure, len(self._dofs)
         u, v = s.u.copy(), s.v.copy()
-        u[self._dofs], v[self._dofs] = x[:n], x[n:]
+        u[self._dofs], v[self._dofs] = self._u0 + x[:n], x[n:] / self.window
         return self._split_state(u, v)
 
     def advance(self, sim):
@@ -199,7 +219,7 @@ class StructureCoupling:
         s, integ, walls = self.structure, self.integrator, sim.fluid.walls
         t0, t1 = sim.t, sim.t + self.window
         u0 = s.u.copy()
-        self._t0 = t0
+        self._t0, self._u0 = t0, u0[self._dofs]
         self._start = self._split_state(s.u, s.v)
         x = self._predict()
         saved = sim.save_state() if self.implicit else None
@@ -208,7 +228,7 @@ class StructureCoupling:
             if saved is not None and self.scheme.iterations > 0:
                 sim.restore_state(saved)
             self._end = self._end_state(x)
-            acc = _WindowSums(walls, self._elements, self._others)
+            acc = _WindowSums(sim, self)
             p0 = sim.fluid.momentum().copy()
             elapsed = advance_fluid(sim, t1, acc.add)
             mean_force = acc.impulse / elapsed
@@ -262,30 +282,33 @@ class StructureCoupling:
         return {"window": self.window, "sub_elements_per_facet": self.k, "facets": self.wetted.n_facets,
                 "scheme": type(self.scheme).__name__,
                 "relaxation": type(getattr(self.scheme, "relaxation", None)).__name__ if self.implicit else None,
-                "integrator": type(self.integrator).__name__, "clamp": self.clamp.tolist()}
+                "integrator": type(self.integrator).__name__, "clamp": self.clamp.tolist(), "path": self.path}
 
 
 class _WindowSums:
-    """Trapezoidal sums over a window's fluid steps: the impulse of the structure's elements (per element),
-    that of the other walls (total) and the work sum F_s . v_s of the structure's elements."""
+    """Sums over a window's fluid steps: the impulse of the structure's elements (per element, trapezoidal as the
+    kick-drift-kick integrator exchanges momentum), that of the other walls (total), and the work of the structure's
+    elements, each step's impulse times the elements' path velocity at the step's middle (for the linear path
+    exactly impulse . (x1 - x0) / dt_c)."""
 
-    def __init__(self, walls, elements, others):
-        self.walls, self.elements, self.others_idx = walls, elements, others
-        self.impulse = np.zeros((len(elements), 2))
+    def __init__(self, sim, coupling):
+        self.sim, self.coupling, walls = sim, coupling, sim.fluid.walls
+        self.walls, self.elements, self.others_idx = walls, coupling._elements, coupling._others
+        self.impulse = np.zeros((len(self.elements), 2))
         self.others = np.zeros(2)
         self.work = 0.0
         self._last = self._now()
 
     def _now(self):
         w = self.walls
-        f = w.force[self.elements, :2]
-        return f, w.force[self.others_idx, :2].sum(axis=0), float(np.sum(f * w.evel[self.elements, :2]))
+        return w.force[self.elements, :2], w.force[self.others_idx, :2].sum(axis=0)
 
     def add(self, dt):
-        """Add the step of length dt that has just been taken."""
+        """Add the step of length dt that has just been taken (it ends at sim.t)."""
         now = self._now()
-        (f0, o0, p0), (f1, o1, p1) = self._last, now
-        self.impulse += 0.5 * dt * (f0 + f1)
+        (f0, o0), (f1, o1) = self._last, now
+        step = 0.5 * dt * (f0 + f1)
+        self.impulse += step
         self.others += 0.5 * dt * (o0 + o1)
-        self.work += 0.5 * dt * (p0 + p1)
+        self.work += float(np.sum(step * self.coupling.element_velocities(self.sim.t - 0.5 * dt)))
         self._last = now

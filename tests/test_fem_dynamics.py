@@ -160,10 +160,9 @@ def test_modified_newton_reaches_the_same_state_with_fewer_factorisations():
         calls = []
         original = st._nonlinear_factor
 
-        def counting(u, _f=original, _c=calls, _st=st):
-            fresh = _st._reused is None
-            _c.append(fresh)
-            return _f(u)
+        def counting(u, fresh=False, _f=original, _c=calls, _st=st):
+            _c.append(fresh or _st._reused is None)
+            return _f(u, fresh=fresh)
         st._nonlinear_factor = counting
         for _ in range(30):
             st.step()
