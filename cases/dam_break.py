@@ -183,7 +183,8 @@ def main(argv=None):
     params = dict(scene.describe(), layout=a.layout, L=L_eff, H=H_eff, L_nominal=0.146, g=G)
     summary = run_case(sim, case="dam_break", parameters=params, t_end=a.t_end, out=out,
                        probe_every=a.probe_every or a.t_end / 150, snapshot_every=a.snapshot_every or a.t_end / 10,
-                       progress=False if a.quiet else None, metrics=metrics)
+                       progress=False if a.quiet else None, metrics=metrics,
+                       checkpoint_every=a.checkpoint_every, restart=a.restart)
     if not a.no_plot:
         plot(sim, out / "dam_break_front.png")
     m = summary["metrics"]
@@ -201,7 +202,8 @@ def main_marrone(a, out):
     params = dict(scene.describe(), layout="marrone", L=W_eff, H=H_eff, H_nominal=0.6, g=G, sensors=SENSORS)
     summary = run_case(sim, case="dam_break", parameters=params, t_end=a.t_end, out=out,
                        probe_every=a.probe_every or 0.002, snapshot_every=a.snapshot_every or a.t_end / 10,
-                       progress=False if a.quiet else None, metrics=sensor_metrics)
+                       progress=False if a.quiet else None, metrics=sensor_metrics,
+                       checkpoint_every=a.checkpoint_every, restart=a.restart)
     if not a.no_plot:
         plot_sensors(sim, out / "dam_break_P1.png")
     m = summary["metrics"]

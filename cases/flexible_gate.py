@@ -197,7 +197,8 @@ def main(argv=None):
                   structure=link.structure.counts())
     summary = run_case(sim, case="flexible_gate", parameters=params, t_end=a.t_end, out=out,
                        probe_every=a.probe_every or link.window, snapshot_every=a.snapshot_every or a.t_end / 20,
-                       progress=False if a.quiet else None, metrics=metrics)
+                       progress=False if a.quiet else None, metrics=metrics,
+                       checkpoint_every=a.checkpoint_every, restart=a.restart)
     if not a.no_plot:
         plot(sim, out / "flexible_gate_tip.png")
     m = summary["metrics"]

@@ -60,7 +60,8 @@ def main(argv=None):
     params = dict(scene.describe(), H=geom["H"], W=geom["W"], rows=geom["rows"], g=G)
     summary = run_case(sim, case="hydrostatic", parameters=params, t_end=a.t_end, out=out,
                        probe_every=a.probe_every or a.t_end / 100, snapshot_every=a.snapshot_every or a.t_end / 10,
-                       progress=False if a.quiet else None, metrics=lambda s: metrics(s, geom))
+                       progress=False if a.quiet else None, metrics=lambda s: metrics(s, geom),
+                       checkpoint_every=a.checkpoint_every, restart=a.restart)
     m = summary["metrics"]
     print(f"hydrostatic dx={a.dx} H={geom['H']:.4f}: lost={m['particles_lost']} p_err={100 * m['pressure_error']:.2f}% "
           f"(median {100 * m['pressure_error_median']:.2f}%) umax={100 * m['umax_over_sqrt_gH']:.2f}% sqrt(gH) "

@@ -71,7 +71,8 @@ def main(argv=None):
     params = dict(scene.describe(), flow=a.flow, H=H, length=LENGTH, nu=NU, U=U, n_across=a.n_across)
     summary = run_case(sim, case=a.flow, parameters=params, t_end=a.t_end, out=out,
                        probe_every=a.probe_every or a.t_end / 50, snapshot_every=a.snapshot_every or a.t_end / 5,
-                       progress=False if a.quiet else None, metrics=lambda s: metrics(s, a.flow))
+                       progress=False if a.quiet else None, metrics=lambda s: metrics(s, a.flow),
+                       checkpoint_every=a.checkpoint_every, restart=a.restart)
     m = summary["metrics"]
     print(f"{a.flow} n_across={a.n_across}: L-inf error {100 * m['linf_error']:.2f}% of U, L2 {100 * m['l2_error']:.2f}%, "
           f"steps {summary['steps']}, wall {summary['wall_seconds']:.1f} s -> {out}")

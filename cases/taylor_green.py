@@ -96,7 +96,8 @@ def main(argv=None):
     params = dict(scene.describe(), nx=a.nx, re=a.re, U=1.0, L=1.0)
     summary = run_case(sim, case="taylor_green", parameters=params, t_end=a.t_end, out=out,
                        probe_every=a.probe_every or a.t_end / 50, snapshot_every=a.snapshot_every or a.t_end / 10,
-                       progress=False if a.quiet else None, metrics=lambda s: metrics(s, a.re))
+                       progress=False if a.quiet else None, metrics=lambda s: metrics(s, a.re),
+                       checkpoint_every=a.checkpoint_every, restart=a.restart)
     if not a.no_plot:
         plot(sim, a.re, out / "taylor_green.png")
     m = summary["metrics"]

@@ -76,6 +76,7 @@ class GeneralizedAlpha:
         self._lu = None                                   # constant Jacobian factorisation (linear case)
         self.reuse_jacobian = bool(reuse_jacobian)
         self._reused = None                               # the kept factorisation (modified Newton)
+        self._reused_at = None                            # the u1 it was factorised at (checkpoints)
         self._kern = s.kernel if s.nonlinear else None
         if self._kern is not None:                        # M and C data on the tangent's sparsity pattern
             self._JMC = self.cm * self._kern.data_of(s.M)
@@ -171,7 +172,7 @@ class GeneralizedAlpha:
         else:
             lu = splu(self._jacobian(self.s.tangent_free(u1)))
         if self.reuse_jacobian:
-            self._reused = lu
+            self._reused, self._reused_at = lu, u1.copy()
         return lu
 
     def accept(self) -> None:
@@ -184,6 +185,24 @@ class GeneralizedAlpha:
         it = self.solve()
         self.accept()
         return it
+
+    def state(self) -> dict:
+        """Copies of what the next ``solve()`` reads (checkpoint): the accepted start state, its internal force,
+        the Newton counts, and the u1 at which the kept Jacobian (``reuse_jacobian``) was factorised, or None."""
+        kept = self._reused_at if self._reused is not None else None
+        return {"start": _copied(self._start),
+                "fint0": None if self._start is None else self._fint0.copy(),
+                "jacobian_at": None if kept is None else kept.copy(), "newton_iterations": list(self.newton_iterations)}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a ``state()``; the kept Jacobian is factorised again at the same u1, so that the restarted
+        Newton iterations repeat the uninterrupted ones bit for bit."""
+        self._start = _copied(state["start"])
+        self._fint0 = None if state["fint0"] is None else state["fint0"].copy()
+        self.newton_iterations = list(state["newton_iterations"])
+        self._reused = self._reused_at = None
+        if state["jacobian_at"] is not None and self.reuse_jacobian:
+            self._nonlinear_factor(state["jacobian_at"].copy())
 
     def restore(self) -> None:
         """Put the accepted start state back into the structure (undo predict/solve)."""
@@ -200,6 +219,11 @@ class Newmark(GeneralizedAlpha):
         if not (beta > 0 and gamma >= 0.5):
             raise ValueError(f"Newmark needs beta > 0 and gamma >= 1/2, got beta={beta}, gamma={gamma}")
         super().__init__(structure, dt, _params=(0.0, 0.0, float(beta), float(gamma)), **kw)
+
+
+def _copied(state):
+    """A copy of a structure state dict (arrays copied), or None."""
+    return None if state is None else {k: v.copy() if isinstance(v, np.ndarray) else v for k, v in state.items()}
 
 
 def _alpha_params(rho_inf):

@@ -62,6 +62,17 @@ class _Window:
         self.residual_history = []
         self.converged = False
 
+    def state(self) -> dict:
+        """What a later window depends on (checkpoint): the window counter and the log, as columns."""
+        keys = ("window", "iterations", "residual", "converged")
+        return {"window": self._window, "log": {k: [entry[k] for entry in self.log] for k in keys}}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a ``state()`` taken between windows."""
+        self._window = int(state["window"])
+        log = state["log"]
+        self.log = [dict(zip(log, values)) for values in zip(*log.values())]
+
     def _measure(self, x_tilde) -> tuple[np.ndarray, float]:
         """Count one evaluation and record its relative residual; returns (x_tilde flat, |r|)."""
         if self._x is None:
@@ -129,6 +140,15 @@ class FixedPointCoupling(_Window):
         super().begin_window(x)
         self.relaxation.begin_window()
 
+    def state(self) -> dict:
+        """The window counter and log with the relaxation's state (``relaxation.state()``)."""
+        return dict(super().state(), relaxation=self.relaxation.state())
+
+    def set_state(self, state: dict) -> None:
+        """Restore a ``state()`` taken between windows."""
+        super().set_state(state)
+        self.relaxation.set_state(state["relaxation"])
+
     def iterate(self, x_tilde) -> tuple[np.ndarray, bool]:
         """One evaluation x_tilde = H(x_k): returns (x_{k+1}, False), or (x_tilde, True) when the window ends."""
         x = self._x
@@ -169,6 +189,13 @@ class ConstantRelaxation:
     def end_window(self, x: np.ndarray, x_tilde: np.ndarray) -> None:
         pass
 
+    def state(self) -> dict:
+        """What carries over from one window to the next: nothing for a constant factor."""
+        return {}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a ``state()``."""
+
 
 class AitkenRelaxation(ConstantRelaxation):
     """Dynamic Aitken relaxation (Küttler & Wall 2008, Comput. Mech. 43:61):
@@ -206,6 +233,14 @@ class AitkenRelaxation(ConstantRelaxation):
 
     def end_window(self, x: np.ndarray, x_tilde: np.ndarray) -> None:
         self._windows += 1
+
+    def state(self) -> dict:
+        """The last factor and the window count (the next window starts from them with ``omega_max``)."""
+        return {"omega": self.omega, "windows": self._windows}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a ``state()``."""
+        self.omega, self._windows = float(state["omega"]), int(state["windows"])
 
 
 def _filtered_least_squares(V: np.ndarray, r: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
@@ -283,6 +318,15 @@ class IQNILS:
         self._record(x, x_tilde)
         if self._dr:
             self._past.appendleft((self._dr, self._dx_tilde))
+
+    def state(self) -> dict:
+        """The V/W columns kept from past windows (``reuse_windows``), newest first."""
+        return {"past": [([c.copy() for c in dr], [c.copy() for c in dx]) for dr, dx in self._past]}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a ``state()``."""
+        self._past.clear()
+        self._past.extend(([c.copy() for c in dr], [c.copy() for c in dx]) for dr, dx in state["past"])
 
 
 SCHEMES = {"explicit": None, "constant": ConstantRelaxation, "aitken": AitkenRelaxation, "iqn-ils": IQNILS}

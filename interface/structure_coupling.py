@@ -245,6 +245,28 @@ class StructureCoupling:
                 "energy_structure": e["kinetic"] + e["strain"], "hamiltonian_fluid": sim.fluid.hamiltonian(),
                 "coupling_iterations": int(iterations), "coupling_residual": float(residual)}
 
+    # --- checkpoints ---------------------------------------------------------------------------------------
+    def state(self):
+        """Copies of everything the next window reads (taken between windows): the structure, its integrator and
+        the scheme (`state()` of each), the window-start path (`_t0`, `_start`, `_end`), the last window's wetted
+        velocities, the running works, the window count and the last window's balance record."""
+        return {"structure": self.structure.state(), "integrator": self.integrator.state(),
+                "scheme": self.scheme.state(), "windows": self.windows, "record": dict(self.record),
+                "v_last": None if self._v_last is None else self._v_last.copy(),
+                "work": (self._work_fluid, self._work_structure), "t0": self._t0,
+                "start": tuple(a.copy() for a in self._start), "end": tuple(a.copy() for a in self._end)}
+
+    def set_state(self, state):
+        """Restore a `state()` (same structure and wetted boundary)."""
+        self.structure.set_state(state["structure"])
+        self.integrator.set_state(state["integrator"])
+        self.scheme.set_state(state["scheme"])
+        self.windows, self.record = int(state["windows"]), dict(state["record"])
+        self._v_last = None if state["v_last"] is None else state["v_last"].copy()
+        self._work_fluid, self._work_structure = state["work"]
+        self._t0 = state["t0"]
+        self._start, self._end = (tuple(a.copy() for a in state[k]) for k in ("start", "end"))
+
     def sample(self, sim):
         """The balance columns of the last window (a probe: the run loop samples it at window ends)."""
         return dict(self.record)

@@ -15,6 +15,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .state import array_state
+
 
 @njit(cache=True, inline="always")
 def segment_range(start, seg_lo, seg_hi, c, k):
@@ -168,6 +170,17 @@ class CellList:
         self.cell_of = np.zeros(0, dtype=np.int64)
         self.order = np.zeros(0, dtype=np.int64)
         self._grid_key = None
+
+    def state(self):
+        """Copies of the grid and the binning arrays (origin, ncell, ... which grow with the particles in open
+        directions, and the segment tables): `set_state` of it bins and orders exactly as this list would."""
+        return array_state(self)
+
+    def set_state(self, state):
+        """Replace the grid and binning arrays by copies of a `state()` (their sizes may differ from this one's)."""
+        for k, v in state.items():
+            setattr(self, k, v.copy())
+        self._grid_key = tuple(self.ncell) if "seg_count" in state else None
 
     @property
     def ncells(self):

@@ -3,8 +3,6 @@
 State is structure-of-arrays, stored with 3 components in 2-D too (z = 0), so one set of pair loops serves
 both dimensions. Particles are re-sorted by cell every evaluation; `ids` follows them.
 """
-import copy
-
 import numpy as np
 
 from .cells import CellList, gather, gather_rows
@@ -94,8 +92,12 @@ class FluidSystem:
         """Normalise the kernel gradient of every pair sum (and the walls' grad gamma_as) to the kernel's second
         moment on the current particles, kappa = `lattice_factor` (`equations.particle_lattice_factor`): G, D and
         Morris' L alike. Called at construction and by `Scene.build` after packing (which moves the lattice)."""
-        self.lattice_factor = particle_lattice_factor(self.kernel, self.dim, self.h, self.pos, self.mass / self.rho,
-                                                      self.periodic, self.box_lower, self.box_length)
+        self.set_lattice_factor(particle_lattice_factor(self.kernel, self.dim, self.h, self.pos, self.mass / self.rho,
+                                                        self.periodic, self.box_lower, self.box_length))
+
+    def set_lattice_factor(self, kappa):
+        """Use `kappa` as the lattice factor of the pair sums and the walls (`normalise_to_lattice`, checkpoints)."""
+        self.lattice_factor = float(kappa)
         self._grad_norm = self.lattice_factor * self._w_norm / self.h**2
         if getattr(self, "walls", None) is not None:
             self.walls.kappa = self.lattice_factor
@@ -164,14 +166,16 @@ class FluidSystem:
     def state(self):
         """A deep copy of the particle arrays, the cell list they are sorted by, the step extremes and the walls'
         arrays: `set_state` of it puts the system back exactly (bit-identical continuation)."""
-        return {"arrays": array_state(self), "cells": copy.deepcopy(self.cells), "extremes": (self.v_max, self.a_max),
+        return {"arrays": array_state(self), "cells": self.cells.state(), "extremes": (self.v_max, self.a_max),
+                "lattice_factor": self.lattice_factor,
                 "walls": array_state(self.walls) if self.walls is not None else None}
 
     def set_state(self, state):
         """Restore a copy made by `state()` (same particle count)."""
         set_array_state(self, state["arrays"])
-        self.cells = copy.deepcopy(state["cells"])
+        self.cells.set_state(state["cells"])
         self.v_max, self.a_max = state["extremes"]
+        self.set_lattice_factor(state["lattice_factor"])
         if self.walls is not None:
             set_array_state(self.walls, state["walls"])
 

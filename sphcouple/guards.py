@@ -16,14 +16,16 @@ import numpy as np
 LAST_GOOD = "last_good"
 
 
-def check_run_arguments(t_now, t_end, probe_every, snapshot_every):
+def check_run_arguments(t_now, t_end, probe_every, snapshot_every, checkpoint_every=None):
     """Raise ValueError (saying what to change) for a t_end that is not a finite time at or after t_now, or a
-    probe or snapshot interval that is not a positive finite number (None is allowed: start and end only)."""
+    probe, snapshot or checkpoint interval that is not a positive finite number (None is allowed: probes and
+    snapshots at the start and the end only, no checkpoints)."""
     if not (isinstance(t_end, numbers.Real) and math.isfinite(t_end)):
         raise ValueError(f"t_end = {t_end!r} must be a finite time >= the current time {t_now:g}")
     if not t_end >= t_now:
         raise ValueError(f"t_end = {t_end!r} lies before the current time {t_now:g}: give t_end >= {t_now:g}")
-    for name, every in (("probe_every", probe_every), ("snapshot_every", snapshot_every)):
+    for name, every in (("probe_every", probe_every), ("snapshot_every", snapshot_every),
+                        ("checkpoint_every", checkpoint_every)):
         if every is not None and not (isinstance(every, numbers.Real) and every > 0 and math.isfinite(every)):
             raise ValueError(f"{name} = {every!r} must be a positive interval of simulated time, "
                              f"or None (only at the start and the end)")

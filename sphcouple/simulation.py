@@ -2,6 +2,7 @@
 import math
 import time
 
+from .checkpoint import write_checkpoint
 from .clock import Every
 from .guards import BlowUpGuard, blow_up_reason, check_run_arguments
 from .progress import Progress
@@ -12,7 +13,9 @@ class Simulation:
 
     Built by `Scene.build()`. Attributes: `t` (time), `steps`, `last_dt`, `fluid` (the `FluidSystem`),
     `coupling` (an `interface.StructureCoupling` or None), `probe_history` (dict of lists, one per probe column,
-    with `t`), `wall_seconds` (time spent stepping).
+    with `t`), `wall_seconds` (time spent stepping), `events` (the `clock.Every` schedules of the run going on or
+    last run: probes, snapshots, checkpoints) and `resume` (their next times read from a checkpoint, used by the
+    next `run`).
     """
 
     def __init__(self, scene, fluid, integrator, time_control, probes=(), coupling=None):
@@ -26,6 +29,8 @@ class Simulation:
         self.last_dt = 0.0
         self.wall_seconds = 0.0
         self.probe_history = {}
+        self.events = {}  # name -> the clock.Every of the run going on (its next time goes into checkpoints)
+        self.resume = {}  # name -> next time of an event, from a checkpoint: the next run continues from it
         integrator.initialise(fluid)
         self.coupling = coupling
         if coupling is not None:
@@ -128,18 +133,28 @@ class Simulation:
         return {"velocity": self.velocities, "density": self.density, "pressure": self.pressure,
                 "mass": self.mass, "id": self.ids}
 
-    def run(self, t_end, *, probe_every=None, writer=None, snapshot_every=None, progress=None):
+    def run(self, t_end, *, probe_every=None, writer=None, snapshot_every=None, progress=None,
+            checkpoint_every=None, checkpoint_path=None):
         """Advance to time t_end window by window (`sphcouple.clock`): without a structure the last step is
         shortened to land on t_end exactly; with one the run ends at the first coupling-window end >= t_end.
 
         probe_every: interval of simulated time between probe samples (None: only at start and end);
         writer: a `output.ResultWriter` receiving probe rows and snapshots (None: keep results in memory);
         snapshot_every: interval between particle snapshots (None: only at start and end);
-        progress: show a progress bar (None: only on a terminal).
+        progress: show a progress bar (None: only on a terminal);
+        checkpoint_every: interval between checkpoints written to `checkpoint_path` (`sphcouple.checkpoint`,
+        overwritten each time), at window ends, never at the start or the end of the run (None: none).
+        After `checkpoint.read_checkpoint` the events continue on the schedule the checkpoint saved (no sample
+        at the restart), so a restarted run repeats the uninterrupted one bit for bit.
         """
-        check_run_arguments(self.t, t_end, probe_every, snapshot_every)
+        check_run_arguments(self.t, t_end, probe_every, snapshot_every, checkpoint_every)
+        if checkpoint_every is not None and checkpoint_path is None:
+            raise ValueError("checkpoint_every needs a checkpoint_path to write to")
         guard = BlowUpGuard(self, writer)
-        probes, snapshots = Every(probe_every, self.t), Every(snapshot_every, self.t)
+        starts = {"probes": (probe_every, self.t), "snapshots": (snapshot_every, self.t),
+                  "checkpoints": (checkpoint_every, self.t + (checkpoint_every or 0.0))}
+        self.events = {k: Every(every, self.resume.pop(k, t0)) for k, (every, t0) in starts.items()}
+        probes, snapshots, checkpoints = self.events.values()
         eps = 1e-12 * max(1.0, abs(t_end))
         if self.coupling is not None:  # stop at the window end reaching t_end
             windows = max(0, math.ceil((t_end - self.t) / self.coupling.window - 1e-9))
@@ -156,6 +171,9 @@ class Simulation:
                     snapshots.done(self.t, t_end)
                 if self.t >= t_end - eps:
                     break
+                if checkpoint_every is not None and checkpoints.due(self.t, math.inf, eps):
+                    write_checkpoint(self, checkpoint_path)
+                    checkpoints.done(self.t, t_end)
                 start = time.perf_counter()
                 with guard:  # a blow-up saves the last finite state (snapshot 'last_good') and says where
                     if self.coupling is None:  # a window is one fluid step
