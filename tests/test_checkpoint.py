@@ -106,3 +106,38 @@ def test_case_restart_writes_the_same_probes_into_a_new_directory(tmp_path):
     assert read_summary(first)["steps"] == read_summary(second)["steps"]
     with pytest.raises(FileExistsError):
         taylor_green.main(args + ["--out", str(first), "--restart", str(first / "checkpoint.h5")])
+
+
+@pytest.mark.parametrize("name, options", [("iqn-ils", {"reuse_windows": 2}), ("aitken", {"omega_max": 0.9})])
+def test_scheme_state_carries_over_windows(tmp_path, name, options):
+    """IQN-ILS's past windows and Aitken's last factor go through the checkpoint file: windows after a restart
+    iterate exactly as without it (a fake partner: an affine map that changes each window)."""
+    import h5py
+
+    from interface.schemes import make_scheme
+    from sphcouple.checkpoint import _read, _write
+
+    A = np.array([[0.5, 0.1, 0.0], [0.1, -0.3, 0.2], [0.0, 0.2, 0.4]])
+
+    def windows(scheme, first, count):
+        out = []
+        for w in range(first, first + count):
+            x, done = np.zeros(3), False
+            scheme.begin_window(x)
+            while not done:
+                x, done = scheme.iterate(A @ x + np.array([1.0, w, -w]))
+                out.append(x)
+        return out
+
+    whole = make_scheme(name, tolerance=1e-10, **options)
+    expected = windows(whole, 0, 4)
+    first = make_scheme(name, tolerance=1e-10, **options)
+    got = windows(first, 0, 2)
+    with h5py.File(tmp_path / "scheme.h5", "w", track_order=True) as f:
+        _write(f, "scheme", first.state())
+    with h5py.File(tmp_path / "scheme.h5", "r") as f:
+        restarted = make_scheme(name, tolerance=1e-10, **options)
+        restarted.set_state(_read(f["scheme"]))
+    got += windows(restarted, 2, 2)
+    _assert_same_tree(expected, got)
+    _assert_same_tree(whole.log, restarted.log)
