@@ -43,13 +43,16 @@ def test_force_and_moment_balance_every_window(coupling):
 
 def test_walls_ride_on_the_mesh():
     """At the end of a converged implicit window the structure's vertex particles sit at the mesh's split points
-    and move with its velocity (consistent mapping, to the coupling tolerance), the other walls have not moved."""
+    (consistent mapping, to the coupling tolerance) and have moved at the window's mean velocity (the linear
+    path); the other walls have not moved."""
     sim, link, _ = _run(3, coupling="implicit", tolerance=1e-10, max_iterations=60)
     walls = sim.fluid.walls
-    pts, vel = link.wetted.coordinates(link.k), link.wetted.velocities(link.k)
-    u = link.structure.u
-    assert np.abs(walls.vpos[link._vertices, :2] - pts).max() <= 1e-8 * np.abs(u).max()
-    assert np.abs(walls.vvel[link._vertices, :2] - vel).max() <= 1e-8 * np.abs(vel).max()
+    pts = link.wetted.coordinates(link.k)
+    start = link._start[0].reshape(pts.shape)
+    moved = np.abs(pts - start).max()
+    assert moved > 1e-7
+    assert np.abs(walls.vpos[link._vertices, :2] - pts).max() <= 1e-8 * moved
+    assert np.abs(walls.vvel[link._vertices, :2] - (pts - start) / link.window).max() <= 1e-8 * moved / link.window
     others = np.setdiff1d(np.arange(len(walls.vpos)), link._vertices.ravel())
     assert np.array_equal(walls.vpos[others, :2], walls.geometry.vertices[others])
     assert np.abs(link.structure.u).max() > 1e-7  # the gate has moved
