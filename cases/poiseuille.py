@@ -17,7 +17,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from sphcouple import Box, Gravity, LaminarViscosity, Scene  # noqa: E402
 from sphcouple.probes import Energies, MaxSpeed  # noqa: E402
-from sphcouple.runner import case_arguments, run_case  # noqa: E402
+from sphcouple.runner import case_arguments, run_case, spacings  # noqa: E402
 from sphcouple.walls.geometry2d import WallGeometry  # noqa: E402
 from sphcouple.walls.system import WallSystem  # noqa: E402
 
@@ -64,7 +64,9 @@ def main(argv=None):
     parser = case_arguments(__doc__.splitlines()[0], t_end=2.0)
     parser.add_argument("--flow", choices=["poiseuille", "couette"], default="poiseuille")
     parser.add_argument("--n-across", type=int, default=20, help="particle spacings across the channel")
+    parser.add_argument("--dx", type=float, default=None, help="particle spacing (H = 1): sets --n-across to H/dx")
     a = parser.parse_args(argv)
+    a.n_across = spacings(parser, H, a.dx, a.n_across)
     out = Path(a.out or f"runs/{a.flow}")
     scene = build(a.flow, a.n_across)
     sim = scene.build()

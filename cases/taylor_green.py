@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from sphcouple import (Box, DensityDiffusion, LaminarViscosity, ParticleShifting, Scene,  # noqa: E402
                        TimeStepControl)
 from sphcouple.probes import Energies, MaxSpeed  # noqa: E402
-from sphcouple.runner import case_arguments, run_case  # noqa: E402
+from sphcouple.runner import case_arguments, run_case, spacings  # noqa: E402
 
 
 def decay_rate(re):
@@ -82,6 +82,7 @@ def plot(sim, re, path):
 def main(argv=None):
     parser = case_arguments(__doc__.splitlines()[0], t_end=1.0)
     parser.add_argument("--nx", type=int, default=50, help="particles per side (default 50)")
+    parser.add_argument("--dx", type=float, default=None, help="particle spacing (L = 1): sets --nx to 1/dx")
     parser.add_argument("--re", type=float, default=100.0, help="Reynolds number U L / nu (default 100)")
     parser.add_argument("--kernel", default="wendland_c2")
     parser.add_argument("--h-over-dx", type=float, default=2.0, help="h/dx (default 2; at 1.3 the lattice destabilises, see docs)")
@@ -89,6 +90,7 @@ def main(argv=None):
     parser.add_argument("--no-diffusion", action="store_true")
     parser.add_argument("--no-plot", action="store_true")
     a = parser.parse_args(argv)
+    a.nx = spacings(parser, 1.0, a.dx, a.nx)
     out = Path(a.out or "runs/taylor_green")
     scene = build(nx=a.nx, re=a.re, kernel=a.kernel, h_over_dx=a.h_over_dx, shifting=not a.no_shifting,
                   diffusion=not a.no_diffusion)

@@ -1,4 +1,5 @@
-"""The `sphcouple` command line: `sphcouple info`, `sphcouple cases`, `sphcouple run CASE [case options]`."""
+"""The `sphcouple` command line: `sphcouple info`, `sphcouple cases`, `sphcouple run CASE [case options]`,
+`sphcouple study CASE --dx DX [DX ...] [--option NAME=V1,V2 ...]`."""
 import argparse
 import os
 import runpy
@@ -22,6 +23,17 @@ def main(argv=None):
     run = sub.add_parser("run", help="run a case script with its own options (see `sphcouple run CASE --help`)")
     run.add_argument("case")
     run.add_argument("options", nargs=argparse.REMAINDER)
+    st = sub.add_parser("study", help="accuracy against cost: a case over resolutions and options -> study.csv, "
+                                      "study.md, study.png (docs/accuracy-cost.md)")
+    st.add_argument("case")
+    st.add_argument("--dx", type=float, nargs="+", required=True, help="particle spacings, one run each")
+    st.add_argument("--option", action="extend", nargs="+", default=[], metavar="NAME=V1,V2",
+                    help="case options and their values (runs every combination); a flag takes on,off")
+    st.add_argument("--out", default=None, help="study folder (default runs/study_CASE)")
+    st.add_argument("--jobs", type=int, default=1, help="runs at a time, each with NUMBA_NUM_THREADS=1 (default 1)")
+    st.add_argument("--metric", nargs="+", default=None, help="metrics of summary.json to tabulate "
+                                                               "(default: the case's error metrics)")
+    st.add_argument("--force", action="store_true", help="rerun finished runs too")
     args = parser.parse_args(argv)
     if args.command == "info":
         import numba
@@ -34,6 +46,16 @@ def main(argv=None):
     if args.command == "cases":
         print("\n".join(available_cases()))
         return 0
+    if args.command == "study":
+        from .study import StudyError, study
+        try:
+            _, statuses = study(args.case, args.dx, args.option, args.out, args.jobs, args.metric, args.force)
+        except StudyError as exc:
+            st.error(str(exc))
+        failed = [k for k, v in statuses.items() if v.startswith("failed")]
+        print(f"{len(statuses) - len(failed)} of {len(statuses)} runs ok -> {args.out or f'runs/study_{args.case}'}"
+              f"/study.csv, study.md, study.png")
+        return 1 if failed else 0
     if args.case not in available_cases():
         parser.error(f"unknown case {args.case!r}; available: {', '.join(available_cases())}")
     sys.argv = [str(CASES_DIR / f"{args.case}.py")] + args.options

@@ -19,6 +19,19 @@ def case_arguments(description, *, t_end, dx=None):
     return parser
 
 
+def spacings(parser, length, dx, default):
+    """The whole number n = length / dx of particle spacings across `length` (a periodic side, a channel) for a
+    case's --dx option, or `default` when dx is None; a dx that does not divide `length` into whole spacings (to
+    1e-3 of a spacing) is a usage error of `parser` naming the nearest divisor."""
+    if dx is None:
+        return default
+    n = max(1, int(round(length / dx))) if dx > 0 else 0
+    if n == 0 or abs(length / dx - n) > 1e-3:
+        parser.error(f"--dx {dx!r} does not divide the length {length!r} into whole spacings; use a divisor, "
+                     f"for example --dx {length / max(n, 1)!r} ({max(n, 1)} spacings)")
+    return n
+
+
 def run_case(sim, *, case, parameters, t_end, out, probe_every=None, snapshot_every=None, progress=None,
              metrics=None):
     """Run `sim` to t_end writing probes.csv and fields.h5/.xdmf into `out`, then summary.json.
