@@ -98,7 +98,7 @@ def build(dx, coupling="implicit", window=None, relaxation="iqn-ils", density_fa
                              clamp=(0.5 * (x0 + x1), y1), path=path, **scheme[1])
     (chain, _), = link.wall_chains
     plate = np.array([(x1, PLATE_TOP), (x0, PLATE_TOP)])
-    geo = (WallGeometry().add_open_tank((0.0, 0.0), (tank_length, TANK_HEIGHT), dx)
+    geo = (WallGeometry().add_open_tank((0.0, 0.0), (tank_length, tank_height), dx)
            .add_polyline(np.vstack([chain, plate]), dx, fluid_side="right", closed=True, name="gate").finish())
     probes = [MaxSpeed(), Energies(), GateProbe(link, (x1, y0), (0.5 * (x0 + x1), y0))]
     # the block starts dx/2 off the floor, the tank wall and the gate face: the vertex particles own that strip
@@ -178,6 +178,8 @@ def main(argv=None):
     parser.add_argument("--relaxation", choices=["iqn-ils", "aitken", "constant"], default="iqn-ils")
     parser.add_argument("--window", type=float, default=None, help="coupling window, s (default: about 5 fluid steps)")
     parser.add_argument("--density-factor", type=float, default=1.0, help="gate density factor (0.1: light gate)")
+    parser.add_argument("--tank-height", type=float, default=TANK_HEIGHT,
+                        help=f"height of the tank's walls, m (default {TANK_HEIGHT}; the reference set-up's is 0.15)")
     parser.add_argument("--plane", choices=["strain", "stress"], default="strain",
                         help="2-D idealisation of the gate (default plane strain: a wide plate in cylindrical bending)")
     parser.add_argument("--rho-inf", type=float, default=0.5, help="generalised-alpha spectral radius (default 0.5)")
@@ -187,10 +189,10 @@ def main(argv=None):
     out = Path(a.out or "runs/flexible_gate")
     scene, link = build(a.dx, coupling=a.coupling, window=a.window, relaxation=a.relaxation,
                         density_factor=a.density_factor, clearance=a.clearance, rho_inf=a.rho_inf,
-                        plane=a.plane)
+                        plane=a.plane, tank_height=a.tank_height)
     sim = scene.build()
     params = dict(scene.describe(), water=[WATER_WIDTH, WATER_HEIGHT], rho_water=RHO0, g=G,
-                  tank=[TANK_LENGTH, TANK_HEIGHT],
+                  tank=[TANK_LENGTH, a.tank_height],
                   gate=dict(length=GATE_LENGTH, thickness=GATE_THICKNESS, rho=GATE_RHO * a.density_factor,
                             E=GATE_E, nu=GATE_NU, plane=a.plane, model="St Venant-Kirchhoff, P2",
                             clearance=0.5 * a.dx if a.clearance is None else a.clearance, rho_inf=a.rho_inf),
