@@ -75,7 +75,7 @@ class GateProbe:
 
 def build(dx, coupling="implicit", window=None, relaxation="iqn-ils", density_factor=1.0, stiffness_factor=1.0,
           clearance=None, tank_length=TANK_LENGTH, rho_inf=0.5, tolerance=1e-4, max_iterations=30, plane="strain",
-          path="linear", tank_height=TANK_HEIGHT, **options):
+          path="linear", tank_height=TANK_HEIGHT, reuse_windows=0, **options):
     """(scene, coupling) of the gate case; `options` go to `water_scene`. `window` defaults to the
     fluid's CFL step at rest rounded to about 5 steps (the explicit scheme needs a window well below the
     gate's added-mass time); `stiffness_factor` and `density_factor` scale E and the gate's density (rigid
@@ -93,7 +93,8 @@ def build(dx, coupling="implicit", window=None, relaxation="iqn-ils", density_fa
     integrator = (Newmark(gate, window, reuse_jacobian=True) if rho_inf is None
                   else GeneralizedAlpha(gate, window, rho_inf, reuse_jacobian=True))
     scheme = {"explicit": ("explicit", {}),
-              "implicit": (relaxation, dict(tolerance=tolerance, max_iterations=max_iterations))}[coupling]
+              "implicit": (relaxation, dict(tolerance=tolerance, max_iterations=max_iterations,
+                                            **({"reuse_windows": reuse_windows} if relaxation == "iqn-ils" else {})))}[coupling]
     link = StructureCoupling(gate.wetted("wet"), dx, window, integrator=integrator, scheme=scheme[0],
                              clamp=(0.5 * (x0 + x1), y1), path=path, **scheme[1])
     (chain, _), = link.wall_chains
@@ -176,6 +177,9 @@ def main(argv=None):
     parser.add_argument("--coupling", choices=["explicit", "implicit"], default="implicit",
                         help="implicit (default: IQN-ILS iterations per window) or explicit (one pass)")
     parser.add_argument("--relaxation", choices=["iqn-ils", "aitken", "constant"], default="iqn-ils")
+    parser.add_argument("--reuse-windows", type=int, default=0,
+                        help="IQN-ILS: past windows kept in the Jacobian (default 0; 3 cuts the rubber gate's "
+                             "iterations from 3.0 to 2.1 a window, but blew the light gate up)")
     parser.add_argument("--window", type=float, default=None, help="coupling window, s (default: about 5 fluid steps)")
     parser.add_argument("--density-factor", type=float, default=1.0, help="gate density factor (0.1: light gate)")
     parser.add_argument("--tank-height", type=float, default=TANK_HEIGHT,
@@ -189,7 +193,7 @@ def main(argv=None):
     out = Path(a.out or "runs/flexible_gate")
     scene, link = build(a.dx, coupling=a.coupling, window=a.window, relaxation=a.relaxation,
                         density_factor=a.density_factor, clearance=a.clearance, rho_inf=a.rho_inf,
-                        plane=a.plane, tank_height=a.tank_height)
+                        plane=a.plane, tank_height=a.tank_height, reuse_windows=a.reuse_windows)
     sim = scene.build()
     params = dict(scene.describe(), water=[WATER_WIDTH, WATER_HEIGHT], rho_water=RHO0, g=G,
                   tank=[TANK_LENGTH, a.tank_height],
