@@ -29,6 +29,7 @@ import math
 
 import numpy as np
 from scipy.spatial import cKDTree
+from threadpoolctl import threadpool_limits
 
 from .schemes import ExplicitCoupling, make_scheme
 
@@ -88,6 +89,7 @@ class StructureCoupling:
         self._ref = wetted.reference_coordinates(self.k).reshape(-1, 2)      # split points (nf (k+1), 2)
         self.windows = 0
         self._v_last = None
+        self._linear_velocities = None
         self.record = {}
         self._work_fluid = self._work_structure = 0.0
 
@@ -116,10 +118,14 @@ class StructureCoupling:
     # --- binding to the fluid ---------------------------------------------------------------------------
     def attach(self, sim):
         """Find the structure's vertices and elements in the walls of `sim`, make the walls follow the structure
-        and start the structure from the fluid's loads at t0 (called by the Simulation)."""
+        and start the structure from the fluid's loads at t0 (called by the Simulation). Limits BLAS to one
+        thread in this process (threadpoolctl) for the rest of it."""
         walls = sim.fluid.walls
         if walls is None:
             raise ValueError("a structure coupling needs walls: add the coupling's wall_chains to the WallGeometry")
+        # the mesh solves are small: BLAS threads would only spin after each one and take the cores from Numba's
+        # parallel loops (measured: the 2-thread coupled step 2.5 times slower at 15k particles); one BLAS thread
+        self._blas_limit = threadpool_limits(1, user_api="blas")
         if walls.motion is not None:
             raise ValueError("the walls already have a prescribed motion; the coupling sets the structure's")
         geo = walls.geometry
@@ -147,7 +153,7 @@ class StructureCoupling:
             raise ValueError("the coupled wall's fluid side points into the structure: add wall_chains with "
                              "fluid_side='right'")
         self._others = np.setdiff1d(np.arange(geo.n_elements), self._elements)
-        self._base = geo.vertices.copy()
+        self._pos_buf, self._vel_buf = geo.vertices.copy(), np.zeros_like(geo.vertices)
         self._flat = self._vertices.ravel()
         walls.motion = self._motion
         self.wetted.apply_facet_forces(walls.force[self._elements, :2])
@@ -166,12 +172,11 @@ class StructureCoupling:
 
     def _motion(self, t):
         """Vertex positions and velocities at time t (`WallSystem.motion`): the split points on their path over
-        the window (`path`), the other vertices at rest."""
+        the window (`path`), the other vertices at rest (buffers reused: the walls copy them)."""
         dt = self.window
         tau = (t - self._t0) / dt
         (p0, v0), (p1, v1) = self._start, self._end
-        pos = self._base.copy()
-        vel = np.zeros_like(pos)
+        pos, vel = self._pos_buf, self._vel_buf
         if self.path == "linear":
             pos[self._flat] = p0 + tau * (p1 - p0)
             vel[self._flat] = (p1 - p0) / dt
@@ -183,9 +188,15 @@ class StructureCoupling:
         return pos, vel
 
     def element_velocities(self, t):
-        """Velocities (n_facets k, 2) of the structure's elements on their path at time t (mean of their ends)."""
+        """Velocities (n_facets k, 2) of the structure's elements on their path at time t (mean of their ends;
+        constant over the window on the linear path)."""
+        if self.path == "linear" and self._linear_velocities is not None:
+            return self._linear_velocities
         vel = self._motion(t)[1][self._vertices]                          # (n_facets, k + 1, 2)
-        return 0.5 * (vel[:, :-1] + vel[:, 1:]).reshape(-1, 2)
+        out = 0.5 * (vel[:, :-1] + vel[:, 1:]).reshape(-1, 2)
+        if self.path == "linear":
+            self._linear_velocities = out
+        return out
 
     # --- one window ---------------------------------------------------------------------------------------
     def _x(self):
@@ -228,6 +239,7 @@ class StructureCoupling:
             if saved is not None and self.scheme.iterations > 0:
                 sim.restore_state(saved)
             self._end = self._end_state(x)
+            self._linear_velocities = None
             acc = _WindowSums(sim, self)
             p0 = sim.fluid.momentum().copy()
             elapsed = advance_fluid(sim, t1, acc.add)
