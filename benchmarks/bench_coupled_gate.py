@@ -10,9 +10,7 @@ overhead = coupled / rigid - 1 (the issue's target: at most 10%).
 """
 import argparse
 import json
-import os
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -20,6 +18,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE.parent / "cases"))
+from timing import run_worker  # noqa: E402
 
 
 def worker(dx, windows, repeats, coupling):
@@ -61,13 +60,8 @@ def main(argv=None):
     print(f"sphcouple flexible gate, {a.coupling} coupling, {a.windows} windows x {a.repeats} repeats (medians)")
     for dx in a.dx:
         for threads in (1, 2):
-            env = dict(os.environ, NUMBA_NUM_THREADS=str(threads))
-            cmd = [sys.executable, __file__, "--worker", str(dx), "--windows", str(a.windows), "--repeats",
-                   str(a.repeats), "--coupling", a.coupling]
-            res = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
-            if res.returncode != 0:
-                raise RuntimeError(res.stderr[-3000:])
-            r = json.loads(res.stdout.strip().splitlines()[-1])
+            r = run_worker(__file__, ["--worker", dx, "--windows", a.windows, "--repeats", a.repeats,
+                                      "--coupling", a.coupling], threads)
             print(f"  dx {dx:g}: {r['fluid']} fluid + {r['vertices']} vertex particles, {threads} thread(s): coupled "
                   f"{r['coupled_particle_steps_per_second']:.3e}, rigid {r['rigid_particle_steps_per_second']:.3e} "
                   f"particle-steps/s: overhead {100 * r['overhead']:+.1f}% ({r['steps_per_window']:.1f} steps/window)")

@@ -11,8 +11,6 @@ DualSPHysics' dam-break figures measured on this machine are in ../shared/peers/
 import argparse
 import json
 import math
-import os
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -20,7 +18,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE.parent / "cases"))
-from timing import median_step_seconds  # noqa: E402
+from timing import median_step_seconds, run_worker  # noqa: E402
 
 
 def worker(n_fluid, steps, repeats):
@@ -66,13 +64,7 @@ def main(argv=None):
           f"{a.steps} steps x {a.repeats} repeats (medians)")
     for size in a.sizes:
         for threads in (1, 2):
-            env = dict(os.environ, NUMBA_NUM_THREADS=str(threads))
-            cmd = [sys.executable, __file__, "--worker", str(size), "--steps", str(a.steps), "--repeats",
-                   str(a.repeats)]
-            res = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
-            if res.returncode != 0:
-                raise RuntimeError(res.stderr[-3000:])
-            r = json.loads(res.stdout.strip().splitlines()[-1])
+            r = run_worker(__file__, ["--worker", size, "--steps", a.steps, "--repeats", a.repeats], threads)
             print(f"  {r['fluid']} fluid + {r['vertices']} vertex particles, {threads} thread(s): "
                   f"{1e3 * r['seconds_per_step']:.1f} ms/step, {r['particle_steps_per_second']:.3e} particle-steps/s; "
                   f"walls {100 * r['wall_share']:.0f}% of the step ({100 * r['wall_passes_share']:.0f}% in the "

@@ -9,14 +9,13 @@ excluded: the scene is built and stepped once before timing. Figures are medians
 import argparse
 import json
 import os
-import subprocess
 import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE.parent / "cases"))
-from timing import median_step_seconds  # noqa: E402
+from timing import median_step_seconds, run_worker  # noqa: E402
 
 EFFECT_SETS = {
     "none (pressure + continuity)": {},
@@ -57,13 +56,9 @@ def worker(args):
 
 
 def _spawn(args, threads, effects):
-    env = dict(os.environ, NUMBA_NUM_THREADS=str(threads), OMP_NUM_THREADS=str(threads))
-    cmd = [sys.executable, __file__, "--worker", "--nx", str(args.nx), "--steps", str(args.steps),
-           "--repeats", str(args.repeats), "--h-over-dx", str(args.h_over_dx)] + (["--effects"] if effects else [])
-    res = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
-    if res.returncode != 0:
-        raise RuntimeError(f"benchmark worker failed:\n{res.stderr[-3000:]}")
-    return json.loads(res.stdout.strip().splitlines()[-1])
+    return run_worker(__file__, ["--worker", "--nx", args.nx, "--steps", args.steps, "--repeats", args.repeats,
+                                 "--h-over-dx", args.h_over_dx] + (["--effects"] if effects else []), threads,
+                      OMP_NUM_THREADS=threads)
 
 
 def main(argv=None):

@@ -76,7 +76,8 @@ class WettedBoundary:
     2-D: facets are ordered along the boundary (body on the left of each facet), nodes per facet
     (start, end[, midpoint]).  3-D: facets in index order; forces are per facet (k = 1).
     Attributes: ``facets`` (mesh facet indices), ``n_facets``, ``dofs`` (n_facets, n_nodes, dim),
-    ``X`` (reference node coordinates, n_facets, n_nodes, dim).
+    ``X`` (reference node coordinates, n_facets, n_nodes, dim), ``node_dofs`` (2-D: the (x dofs, y dofs) of
+    each of the boundary's nodes once).
     """
 
     def __init__(self, structure, name: str):
@@ -96,6 +97,8 @@ class WettedBoundary:
                 cols.append(b.facet_dofs[:, self.facets].T)
             self.dofs = np.stack(cols, axis=1)                     # (nf, nloc, dim)
             self.X = b.doflocs[:, self.dofs[:, :, 0]].transpose(1, 2, 0)   # (nf, nloc, dim)
+            ux, first = np.unique(self.dofs[..., 0], return_index=True)
+            self.node_dofs = (ux, self.dofs[..., 1].ravel()[first])        # each node once: its x and y dofs
         else:
             self.facets = np.sort(facets)
             self.order = None
@@ -155,8 +158,7 @@ class WettedBoundary:
         if self.dim != 2:
             raise NotImplementedError("load_moment is 2-D")
         f = np.asarray(loads, dtype=float)
-        ux, first = np.unique(self.dofs[..., 0], return_index=True)
-        uy = self.dofs[..., 1].ravel()[first]                            # the same nodes' y dofs
+        ux, uy = self.node_dofs
         doflocs = self.structure.basis.doflocs
         x = doflocs[0, ux] + self.structure.u[ux] - about[0]
         y = doflocs[1, uy] + self.structure.u[uy] - about[1]

@@ -83,9 +83,6 @@ class StructureCoupling:
         self.implicit = not isinstance(self.scheme, ExplicitCoupling)
         self.clamp = np.asarray(clamp if clamp is not None else self._clamp_centre(), dtype=float)
         self._dofs = np.unique(wetted.dofs)
-        d = wetted.dofs
-        self._ux, first = np.unique(d[..., 0], return_index=True)
-        self._uy = d[..., 1].ravel()[first]
         self._ref = wetted.reference_coordinates(self.k).reshape(-1, 2)      # split points (nf (k+1), 2)
         self.windows = 0
         self._v_last = None
@@ -227,13 +224,14 @@ class StructureCoupling:
         """Advance fluid and structure by one window (see the module docstring)."""
         from sphcouple.clock import advance_fluid
 
-        s, integ, walls = self.structure, self.integrator, sim.fluid.walls
+        s, integ = self.structure, self.integrator
         t0, t1 = sim.t, sim.t + self.window
         u0 = s.u.copy()
         self._t0, self._u0 = t0, u0[self._dofs]
         self._start = self._split_state(s.u, s.v)
         x = self._predict()
         saved = sim.save_state() if self.implicit else None
+        p0 = sim.fluid.momentum().copy()  # every iteration starts from this state
         self.scheme.begin_window(x)
         while True:
             if saved is not None and self.scheme.iterations > 0:
@@ -241,7 +239,6 @@ class StructureCoupling:
             self._end = self._end_state(x)
             self._linear_velocities = None
             acc = _WindowSums(sim, self)
-            p0 = sim.fluid.momentum().copy()
             elapsed = advance_fluid(sim, t1, acc.add)
             mean_force = acc.impulse / elapsed
             self.wetted.apply_facet_forces(mean_force)
@@ -268,7 +265,7 @@ class StructureCoupling:
         e = s.energy()
         fx, fy = mean_force.sum(axis=0)
         return {"fluid_force_x": float(fx), "fluid_force_y": float(fy),
-                "mesh_load_x": float(f[self._ux].sum()), "mesh_load_y": float(f[self._uy].sum()),
+                "mesh_load_x": float(f[w.node_dofs[0]].sum()), "mesh_load_y": float(f[w.node_dofs[1]].sum()),
                 "wall_force_on_fluid_x": float(on_fluid[0]), "wall_force_on_fluid_y": float(on_fluid[1]),
                 "moment_fluid": float(np.sum(arm[:, 0] * mean_force[:, 1] - arm[:, 1] * mean_force[:, 0])),
                 "moment_mesh": w.load_moment(f, self.clamp),
