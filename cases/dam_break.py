@@ -265,8 +265,14 @@ def read_reference(name):
 
 def metrics(sim):
     """RMS of Z against each reference over T <= 3 (absolute, and relative to the measured Z)."""
-    T = np.asarray(sim.probe_history["T"])
-    Z = np.asarray(sim.probe_history["Z"])
+    return front_errors(sim.probe_history["T"], sim.probe_history["Z"])
+
+
+def front_errors(T, Z):
+    """RMS of a front series Z(T) against each reference over its points with T <= 3 (and within the series):
+    `front_rms_NAME` = sqrt(mean((Z - Z_ref)^2)), `front_rms_relative_NAME` the same of (Z - Z_ref)/Z_ref, and
+    `front_points_NAME`, the number of points; Z is interpolated linearly at the measured T."""
+    T, Z = np.asarray(T, dtype=float), np.asarray(Z, dtype=float)
     out = {}
     for name in REFERENCES:
         Tr, Zr = read_reference(name)

@@ -13,7 +13,9 @@ largest speed after any step of the run, and when); bottom_force_ratio (sum of F
 and bottom_force_over_weight (/ the particles' weight); side_force_ratio (mean of both side walls /
 (rho0 g H^2 / 2)) and side_force_ratio_layer (/ (rho0 g H_f^2 / 2) with H_f = H - dx/2: the fluid particles
 fill [dx/2, H]; the vertex strip [0, dx/2] below them is weightless and its particles do not interact with each
-other, so no horizontal force crosses it and the side walls carry the traction of the layer alone).
+other, so no horizontal force crosses it and the side walls carry the traction of the layer alone);
+corner_element_ratio (the lowest side-wall elements' -F_s . n_s / (rho0 g (H - y_s) |s|), mean of both sides: where
+that strip's share is missing, docs/walls.md).
 """
 import math
 import sys
@@ -57,6 +59,7 @@ def metrics(sim, geom):
     F = sim.fluid.walls.force
     bottom = -F[geom["groups"]["bottom"], 1].sum()
     side = 0.5 * (-F[geom["groups"]["left"], 0].sum() + F[geom["groups"]["right"], 0].sum())
+    corner = 0.5 * (-_lowest(sim, geom["groups"]["left"], 0, H) + _lowest(sim, geom["groups"]["right"], 0, H))
     weight = sim.fluid.mass.sum() * G
     sqrt_gH = math.sqrt(G * H)
     return {"particles_lost": lost, "pressure_error": float(np.abs(dev).max()),
@@ -67,7 +70,16 @@ def metrics(sim, geom):
             "bottom_force_ratio": float(bottom / (RHO0 * G * H * W)),
             "bottom_force_over_weight": float(bottom / weight),
             "side_force_ratio": float(side / (0.5 * RHO0 * G * H**2)),
-            "side_force_ratio_layer": float(side / (0.5 * RHO0 * G * (H - 0.5 * dx) ** 2))}
+            "side_force_ratio_layer": float(side / (0.5 * RHO0 * G * (H - 0.5 * dx) ** 2)),
+            "corner_element_ratio": float(corner)}
+
+
+def _lowest(sim, group, axis, H):
+    """F_s[axis] / (rho0 g (H - y_s) |s|) of the lowest element of `group`."""
+    walls = sim.fluid.walls
+    s = np.flatnonzero(group)[np.argmin(walls.ecen[group, 1])]
+    length = np.linalg.norm(walls.ep1[s, :2] - walls.ep0[s, :2])
+    return walls.force[s, axis] / (RHO0 * G * (H - walls.ecen[s, 1]) * length)
 
 
 def main(argv=None):

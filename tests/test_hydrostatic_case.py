@@ -50,3 +50,20 @@ def test_tank_at_rest_40_rows_20_s(tmp_path):
     assert abs(m["bottom_force_over_weight"] - 1) < 0.01
     assert abs(m["side_force_ratio_layer"] - 1) < 0.01
     assert m["peak_speed_over_sqrt_gH"] < 0.01
+
+
+@pytest.mark.slow
+def test_wall_forces_against_the_full_depth_at_80_rows(tmp_path):
+    """The wall forces against the issue's literal references, rho g H W on the bottom and rho g H^2 / 2 on each
+    side (H from the floor at y = 0), converge at first order in dx/H and are within 1% at 80 rows (0.5 s after the
+    case's settling; 4 min on one core). They fall short by the vertex strip [0, dx/2] along the floor: it has no
+    weight, and its vertex particles interact neither with each other nor with the other walls' elements, so it
+    passes no force from one wall to the next. The fluid particles' own balance gives the sides the traction of
+    their layer [dx/2, H]: the lowest side-wall element carries 0.57-0.58 of rho g (H - y)|s|, every other one
+    0.99-1.01 (docs/walls.md). Measured 2026-12, side / bottom ratios: 0.954 / 0.958 at 20 rows, 0.982 / 0.981
+    at 40, 0.992 / 0.993 at 80 (corner element 0.565, 0.573, 0.580)."""
+    m = hydrostatic.main(["--dx", "0.00625", "--t-end", "0.5", "--out", str(tmp_path), "--quiet"])["metrics"]
+    assert m["particles_lost"] == 0
+    assert abs(m["side_force_ratio"] - 1) < 0.01
+    assert abs(m["bottom_force_ratio"] - 1) < 0.01
+    assert abs(m["bottom_force_over_weight"] - 1) < 0.01

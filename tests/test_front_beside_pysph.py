@@ -1,0 +1,67 @@
+"""The front comparison with PySPH (benchmarks/front_beside_pysph.py) without running PySPH: its reader on files
+in PySPH's output format, and the front errors it shares with cases/dam_break.py."""
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+import front_beside_pysph as fbp  # noqa: E402
+
+
+def _write_pysph_output(path, count, t, x, y):
+    """One file as PySPH 1.0b2 writes it (np.savez of its particle and solver dicts)."""
+    arrays = {"x": x, "y": y, "u": np.zeros_like(x)}
+    np.savez(path / f"db_{count:05d}.npz", version=2,
+             particles={"fluid": {"arrays": arrays, "properties": {}}, "boundary": {"arrays": {}}},
+             solver_data={"t": t, "dt": 1e-4, "count": count})
+
+
+def test_pysph_front_series_measures_from_the_wall_surface(tmp_path):
+    """A 4 x 8 block of spacing 0.25 at x, y = 0.25 ... (walls half a spacing outside): L_eff = 1, the front at
+    t = 0 is 0.875 from the wall; a particle raised above the band does not count, the own measure counts it."""
+    dx = 0.25
+    X, Y = np.meshgrid(dx * np.arange(1, 5), dx * np.arange(1, 9))
+    x0, y0 = X.ravel(), Y.ravel()
+    _write_pysph_output(tmp_path, 0, 0.0, x0, y0)
+    x1, y1 = x0 + 0.5, y0.copy()
+    x1[-1], y1[-1] = 3.0, 1.5  # lifted spray, far ahead, above the band (max(0.1 L, 2 dx) = 0.5)
+    _write_pysph_output(tmp_path, 120, 0.2, x1, y1)  # written in this order, read by iteration count
+    _write_pysph_output(tmp_path, 20, 0.1, x0 + 0.25, y0)
+    t, front, L_eff, own, particles = fbp.pysph_front_series(tmp_path, dx)
+    assert L_eff == pytest.approx(1.0) and particles == 32
+    assert t.tolist() == [0.0, 0.1, 0.2]
+    assert front == pytest.approx([0.875, 1.125, 1.375])
+    assert own == pytest.approx([1.0, 1.25, 3.0])
+
+
+def test_pysph_front_series_refuses_an_empty_directory(tmp_path):
+    with pytest.raises(fbp.pysph_peer.PySPHRunError, match="no PySPH output"):
+        fbp.pysph_front_series(tmp_path, 0.1)
+
+
+def test_front_errors_against_the_experiments(refdata):
+    """A series equal to Koshizuka & Oka's points has no error against them; one 10% ahead everywhere has a
+    relative RMS of 10%; the points counted stop at T = 3 and at the end of the series."""
+    Tr, Zr = fbp.dam_break.read_reference("koshizuka_oka")
+    exact = fbp.dam_break.front_errors(Tr, Zr)
+    assert exact["front_rms_koshizuka_oka"] == pytest.approx(0.0, abs=1e-12)
+    assert exact["front_points_koshizuka_oka"] == int(np.count_nonzero(Tr <= 3.0))
+    ahead = fbp.dam_break.front_errors(Tr, 1.1 * Zr)
+    assert ahead["front_rms_relative_koshizuka_oka"] == pytest.approx(0.1, rel=1e-12)
+    short = fbp.dam_break.front_errors(Tr[Tr <= 1.6], Zr[Tr <= 1.6])
+    assert short["front_points_koshizuka_oka"] == int(np.count_nonzero(Tr <= 1.6))
+
+
+def test_bad_resolution_is_refused(capsys):
+    with pytest.raises(SystemExit):
+        fbp.main(["--resolutions", "2", "--no-pysph"])
+    assert "at least 4" in capsys.readouterr().err
+
+
+def test_plot_writes_the_figure(tmp_path, refdata):
+    T = np.linspace(0.0, 3.0, 31)
+    results = [fbp.row(code, 20, T, 1.0 + T ** 2 / 3, 800) for code in ("sphcouple", "PySPH", "pysph_own")]
+    fbp.plot(results, tmp_path / "front.png")
+    assert (tmp_path / "front.png").stat().st_size > 10_000
