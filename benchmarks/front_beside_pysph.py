@@ -46,18 +46,13 @@ L_OURS = 0.146
 PYSPH_T_END = 0.7  # s: T = 3.1 for its L = 1 m column
 
 
-def front_band(L_eff, dx):
-    """Height above the floor within which particles count for the front (as `dam_break.SurgeFront`)."""
-    return max(0.1 * L_eff, 2.0 * dx)
-
-
 def pysph_front_series(outdir, dx):
     """(t, front, L_eff, own, particles) of a PySPH dam-break output directory (its *.npz files, read with numpy).
 
     The wall surfaces are taken half a spacing outside the first fluid column and row at t = 0; `front` is the
-    farthest fluid particle centre within `front_band` of the floor, from the upstream wall; L_eff = the column's
-    width in particle volumes; `own` = PySPH's post-processing, the largest x of all fluid particles; `particles`
-    the number of fluid particles."""
+    farthest fluid particle centre within `dam_break.front_band` of the floor, from the upstream wall; L_eff = the
+    column's width in particle volumes; `own` = PySPH's post-processing, the largest x of all fluid particles;
+    `particles` the number of fluid particles."""
     files = sorted(glob.glob(os.path.join(str(outdir), "*.npz")), key=_output_count)
     if not files:
         raise pysph_peer.PySPHRunError(f"no PySPH output (*.npz) in {outdir}")
@@ -70,7 +65,7 @@ def pysph_front_series(outdir, dx):
         if k == 0:
             wall, floor = x.min() - 0.5 * dx, y.min() - 0.5 * dx
             L_eff = x.max() - x.min() + dx
-            band = front_band(L_eff, dx)
+            band = dam_break.front_band(L_eff, dx)
         t.append(time)
         front.append(float(x[y - floor < band].max() - wall))
         own.append(float(x.max()))
@@ -98,7 +93,8 @@ def run_pysph_front(dx, outdir, python=None, extra=(), pfreq=20, t_end=PYSPH_T_E
         raise pysph_peer.PySPHNotAvailable(f"PySPH's dam break script not found ({pysph_peer.DAM_BREAK_SCRIPT})")
     cmd = [py, str(script), "--dx", repr(float(dx)), "--tf", repr(float(t_end)), "--pfreq", str(int(pfreq)),
            *extra, "-d", str(outdir)]
-    res = subprocess.run(cmd, check=False, env=pysph_peer._child_env(1), capture_output=True, text=True, timeout=timeout)
+    res = subprocess.run(cmd, check=False, env=pysph_peer._child_env(1), capture_output=True, text=True,
+                         timeout=timeout)
     return " ".join(["OMP_NUM_THREADS=1", *cmd]), res.returncode, (res.stdout + res.stderr)[-2000:]
 
 
@@ -177,7 +173,8 @@ def main(argv=None):
     p.add_argument("--out", default="runs/front_beside_pysph")
     p.add_argument("--no-pysph", action="store_true")
     p.add_argument("--python", default=None, help="interpreter with PySPH (default: as pysph_peer finds it)")
-    p.add_argument("--reuse", action="store_true", help="read the finished runs already in OUT instead of running them again")
+    p.add_argument("--reuse", action="store_true",
+                   help="read the finished runs already in OUT instead of running them again")
     a = p.parse_args(argv)
     if any(n < 4 for n in a.resolutions):
         p.error(f"--resolutions: L/dx must be at least 4, got {a.resolutions}")

@@ -108,12 +108,19 @@ def water_height(y, dx):
     return float(top + 0.5 * dx)
 
 
+def front_band(L, dx):
+    """Height above the floor within which particles count for the surge front: a tenth of the column width, at
+    least two particle rows (so one lifted particle is no jump)."""
+    return max(0.1 * L, 2.0 * dx)
+
+
 class SurgeFront:
-    """`front` (largest x of the particles near the floor), `T`, `Z` (dimensionless with L_eff)."""
+    """`front` (largest x of the particles within `front_band` of the floor), `T`, `Z` (dimensionless with
+    L_eff)."""
 
     def __init__(self, L, dx):
         self.L = L
-        self.band = max(0.1 * L, 2.0 * dx)  # at least two particle rows, so one lifted particle is no jump
+        self.band = front_band(L, dx)
 
     def sample(self, sim):
         """Return the front position and its dimensionless forms."""
@@ -271,12 +278,17 @@ def metrics(sim):
 def front_errors(T, Z):
     """RMS of a front series Z(T) against each reference over its points with T <= 3 (and within the series):
     `front_rms_NAME` = sqrt(mean((Z - Z_ref)^2)), `front_rms_relative_NAME` the same of (Z - Z_ref)/Z_ref, and
-    `front_points_NAME`, the number of points; Z is interpolated linearly at the measured T."""
+    `front_points_NAME`, the number of points (the RMS are NaN where there is none); Z is interpolated linearly
+    at the measured T."""
     T, Z = np.asarray(T, dtype=float), np.asarray(Z, dtype=float)
     out = {}
     for name in REFERENCES:
         Tr, Zr = read_reference(name)
         keep = (Tr <= 3.0) & (Tr <= T.max())
+        if not keep.any():
+            out.update({f"front_rms_{name}": math.nan, f"front_rms_relative_{name}": math.nan,
+                        f"front_points_{name}": 0})
+            continue
         Zs = np.interp(Tr[keep], T, Z)
         out[f"front_rms_{name}"] = float(np.sqrt(np.mean((Zs - Zr[keep]) ** 2)))
         out[f"front_rms_relative_{name}"] = float(np.sqrt(np.mean(((Zs - Zr[keep]) / Zr[keep]) ** 2)))

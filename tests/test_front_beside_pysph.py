@@ -65,3 +65,19 @@ def test_plot_writes_the_figure(tmp_path, refdata):
     results = [fbp.row(code, 20, T, 1.0 + T ** 2 / 3, 800) for code in ("sphcouple", "PySPH", "pysph_own")]
     fbp.plot(results, tmp_path / "front.png")
     assert (tmp_path / "front.png").stat().st_size > 10_000
+
+
+def test_reused_pysph_run_keeps_its_exit_status(tmp_path, refdata):
+    """`--reuse` reads a run's files and its run.json: a run that crashed is reported as such, with its last time;
+    the stock variant also gives PySPH's own measure."""
+    dx = 0.25
+    X, Y = np.meshgrid(dx * np.arange(1, 5), dx * np.arange(1, 9))
+    for count, t in ((0, 0.0), (20, 0.1)):
+        _write_pysph_output(tmp_path, count, t, X.ravel() + 2 * t, Y.ravel())
+    (tmp_path / "run.json").write_text('{"command": "python db.py", "exit_status": -11}')
+    rows = fbp.pysph("PySPH", 4, tmp_path, reuse=True)
+    assert [r["code"] for r in rows] == ["PySPH", "pysph_own"]
+    assert all(r["exit_status"] == -11 and r["t_last"] == pytest.approx(0.1) for r in rows)
+    assert rows[0]["Z"] == pytest.approx([0.875, 1.075])
+    # T ends at 0.44, before Martin & Moyce's first point: no points, NaN, not a number from an empty mean
+    assert rows[0]["front_points_martin_moyce"] == 0 and np.isnan(rows[0]["front_rms_martin_moyce"])
