@@ -92,7 +92,9 @@ _CHECK_SRC = ("import pysph, " + EXAMPLE_MODULE + "; "
 _version_cache: dict[str, str | None] = {}
 
 
-def _child_env(threads: int | None = None) -> dict:
+def child_env(threads: int | None = None) -> dict:
+    """The environment of a PySPH subprocess: this one without the project's
+    PYTHONPATH/PYTHONHOME, with OMP_NUM_THREADS = ``threads`` if given."""
     env = dict(os.environ)
     # The project's PYTHONPATH/PYTHONHOME (numpy, numba, ...) must not leak
     # into PySPH's own environment.
@@ -110,7 +112,7 @@ def pysph_version(python: str) -> str | None:
     version = None
     if python and (os.path.exists(python) or os.path.sep not in python):
         try:
-            res = subprocess.run([python, "-c", _CHECK_SRC], env=_child_env(),
+            res = subprocess.run([python, "-c", _CHECK_SRC], env=child_env(),
                                  capture_output=True, text=True, timeout=300)
             if res.returncode == 0:
                 version = res.stdout.strip().splitlines()[-1]
@@ -241,7 +243,7 @@ def _run_once(cmd: list[str], threads: int, cwd: str, outdir: str,
               timeout: float | None) -> dict:
     try:
         res, load = with_host_load(subprocess.run, cmd, cwd=cwd,
-                                   env=_child_env(threads),
+                                   env=child_env(threads),
                                    capture_output=True, text=True,
                                    timeout=timeout)
     except subprocess.TimeoutExpired as exc:
@@ -397,6 +399,16 @@ def dam_break_script() -> Path | None:
     return path if path.exists() else None
 
 
+def require_dam_break_script(script=None) -> Path:
+    """``script`` (default: `dam_break_script`) as a Path; PySPHNotAvailable
+    if it is not there."""
+    script = script or dam_break_script()
+    if script is None or not Path(script).exists():
+        raise PySPHNotAvailable(f"PySPH's dam break script not found "
+                                f"({DAM_BREAK_SCRIPT} or ${DAM_BREAK_ENV})")
+    return Path(script)
+
+
 def dam_break_dx(n_fluid: int) -> float:
     """PySPH's --dx for about ``n_fluid`` fluid particles (its 1 x 2 m column
     holds 2/dx^2): 0.0141, 0.00705, 0.003525 at 10k, 40k, 160k, as in the
@@ -423,10 +435,7 @@ def run_pysph_dam_break(dx: float, steps: int, threads: int,
     fluid + boundary (as the peers' figures count them); also ``fluid``,
     ``boundary`` and ``fluid_steps_per_second``.  The warm-up is the stock
     dx = 0.03 for one step (same generated module)."""
-    script = script or dam_break_script()
-    if script is None or not Path(script).exists():
-        raise PySPHNotAvailable(f"PySPH's dam break script not found "
-                                f"({DAM_BREAK_SCRIPT} or ${DAM_BREAK_ENV})")
+    script = require_dam_break_script(script)
 
     def build(py, out, warm):
         return build_dam_break_command(py, script, 0.03 if warm else dx,

@@ -59,7 +59,7 @@ def metrics(sim, geom):
     F = sim.fluid.walls.force
     bottom = -F[geom["groups"]["bottom"], 1].sum()
     side = 0.5 * (-F[geom["groups"]["left"], 0].sum() + F[geom["groups"]["right"], 0].sum())
-    corner = 0.5 * (-_lowest(sim, geom["groups"]["left"], 0, H) + _lowest(sim, geom["groups"]["right"], 0, H))
+    corner = 0.5 * (-_lowest_x(sim, geom["groups"]["left"], H) + _lowest_x(sim, geom["groups"]["right"], H))
     weight = sim.fluid.mass.sum() * G
     sqrt_gH = math.sqrt(G * H)
     return {"particles_lost": lost, "pressure_error": float(np.abs(dev).max()),
@@ -74,12 +74,12 @@ def metrics(sim, geom):
             "corner_element_ratio": float(corner)}
 
 
-def _lowest(sim, group, axis, H):
-    """F_s[axis] / (rho0 g (H - y_s) |s|) of the lowest element of `group`."""
+def _lowest_x(sim, group, H):
+    """F_s,x / (rho0 g (H - y_s) |s|) of the lowest element of `group` (a side wall)."""
     walls = sim.fluid.walls
     s = np.flatnonzero(group)[np.argmin(walls.ecen[group, 1])]
     length = np.linalg.norm(walls.ep1[s, :2] - walls.ep0[s, :2])
-    return walls.force[s, axis] / (RHO0 * G * (H - walls.ecen[s, 1]) * length)
+    return walls.force[s, 0] / (RHO0 * G * (H - walls.ecen[s, 1]) * length)
 
 
 def main(argv=None):

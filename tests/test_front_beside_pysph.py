@@ -1,5 +1,6 @@
 """The front comparison with PySPH (benchmarks/front_beside_pysph.py) without running PySPH: its reader on files
 in PySPH's output format, and the front errors it shares with cases/dam_break.py."""
+import json
 import sys
 from pathlib import Path
 
@@ -62,9 +63,21 @@ def test_bad_resolution_is_refused(capsys):
 
 def test_plot_writes_the_figure(tmp_path, refdata):
     T = np.linspace(0.0, 3.0, 31)
-    results = [fbp.row(code, 20, T, 1.0 + T ** 2 / 3, 800) for code in ("sphcouple", "PySPH", "pysph_own")]
+    results = [fbp.row(code, 20, T, 1.0 + T ** 2 / 3, 800, 20) for code in ("sphcouple", "PySPH", "PySPH_inviscid")]
     fbp.plot(results, tmp_path / "front.png")
     assert (tmp_path / "front.png").stat().st_size > 10_000
+
+
+def test_row_and_results_file(tmp_path, refdata):
+    """Z at T = 2 is interpolated, and NaN for a series that ends before; fronts.json is strict JSON (NaN -> null)."""
+    T = np.linspace(0.0, 3.0, 31)
+    full = fbp.row("sphcouple", 20, T, 1.0 + T, 800, 20)
+    short = fbp.row("PySPH", 20, T[:10], 1.0 + T[:10], 861, 21)
+    assert full["Z_at_T2"] == pytest.approx(3.0) and np.isnan(short["Z_at_T2"])
+    fbp.write_results([full, short], tmp_path / "fronts.json")
+    text = (tmp_path / "fronts.json").read_text()
+    assert "NaN" not in text
+    assert json.loads(text)[1]["Z_at_T2"] is None and json.loads(text)[1]["columns"] == 21
 
 
 def test_reused_pysph_run_keeps_its_exit_status(tmp_path, refdata):
@@ -81,3 +94,41 @@ def test_reused_pysph_run_keeps_its_exit_status(tmp_path, refdata):
     assert rows[0]["Z"] == pytest.approx([0.875, 1.075])
     # T ends at 0.44, before Martin & Moyce's first point: no points, NaN, not a number from an empty mean
     assert rows[0]["front_points_martin_moyce"] == 0 and np.isnan(rows[0]["front_rms_martin_moyce"])
+
+
+FAKE_PYSPH = '''#!{python}
+"""A stand-in for PySPH's interpreter: answers the version check, and as the dam break writes two output files
+(t = 0 and t = 0.1) into its -d folder and exits with status 3, as a run that crashes."""
+import sys
+import numpy as np
+if sys.argv[1] == "-c":
+    print("1.0b2")
+    sys.exit(0)
+out = sys.argv[sys.argv.index("-d") + 1]
+X, Y = np.meshgrid(0.25 * np.arange(1, 5), 0.25 * np.arange(1, 9))
+for count, t in ((0, 0.0), (20, 0.1)):
+    arrays = {{"x": X.ravel() + 2 * t, "y": Y.ravel()}}
+    np.savez(f"{{out}}/db_{{count:05d}}.npz", version=2, particles={{"fluid": {{"arrays": arrays}}}},
+             solver_data={{"t": t, "dt": 1e-4, "count": count}})
+sys.exit(3)
+'''
+
+
+def test_a_crashed_pysph_run_is_recorded_and_read(tmp_path, monkeypatch, capsys, refdata):
+    """A fresh run (a stand-in interpreter that crashes after writing two files): stale files of an earlier run are
+    removed first, the crash is printed and kept in run.json, and the rows are read from what it wrote."""
+    fake = tmp_path / "fakepy"
+    fake.write_text(FAKE_PYSPH.format(python=sys.executable))
+    fake.chmod(0o755)
+    script = tmp_path / "db.py"
+    script.write_text("")
+    monkeypatch.setenv(fbp.pysph_peer.DAM_BREAK_ENV, str(script))
+    out = tmp_path / "run"
+    out.mkdir()
+    _write_pysph_output(out, 40, 0.2, np.array([9.0]), np.array([0.1]))  # stale: a later time of another run
+    rows = fbp.pysph("PySPH", 4, out, python=str(fake))
+    assert "stopped (3)" in capsys.readouterr().out
+    assert sorted(p.name for p in out.glob("*.npz")) == ["db_00000.npz", "db_00020.npz"]
+    record = json.loads((out / "run.json").read_text())
+    assert record["exit_status"] == 3 and "--pfreq 4" in record["command"] and "--tf 0.7" in record["command"]
+    assert rows[0]["t_last"] == pytest.approx(0.1) and rows[0]["Z"] == pytest.approx([0.875, 1.075])

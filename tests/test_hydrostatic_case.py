@@ -15,6 +15,7 @@ def test_hydrostatic_case_contract(tmp_path):
     summary = hydrostatic.main(["--dx", "0.05", "--t-end", "0.3", "--out", str(tmp_path), "--quiet"])
     m = summary["metrics"]
     assert m["particles_lost"] == 0
+    assert 0.0 < m["corner_element_ratio"] < 1.5  # present and of the order of the element's own load
     assert summary["counts"]["boundary_elements"] > 0
     probes = read_probes(tmp_path)
     assert {"t", "umax", "hamiltonian", "force_bottom_y", "force_left_x", "force_total_y"} <= set(probes)
@@ -55,13 +56,13 @@ def test_tank_at_rest_40_rows_20_s(tmp_path):
 @pytest.mark.slow
 def test_wall_forces_against_the_full_depth_at_80_rows(tmp_path):
     """The wall forces against the issue's literal references, rho g H W on the bottom and rho g H^2 / 2 on each
-    side (H from the floor at y = 0), converge at first order in dx/H and are within 1% at 80 rows (0.5 s after the
-    case's settling; 4 min on one core). They fall short by the vertex strip [0, dx/2] along the floor: it has no
-    weight, and its vertex particles interact neither with each other nor with the other walls' elements, so it
-    passes no force from one wall to the next. The fluid particles' own balance gives the sides the traction of
-    their layer [dx/2, H]: the lowest side-wall element carries 0.57-0.58 of rho g (H - y)|s|, every other one
-    0.99-1.01 (docs/walls.md). Measured 2026-12, side / bottom ratios: 0.954 / 0.958 at 20 rows, 0.982 / 0.981
-    at 40, 0.992 / 0.993 at 80 (corner element 0.565, 0.573, 0.580)."""
+    side (H from the floor at y = 0), converge at first order in dx/H (docs/walls.md: 20, 40, 80 rows) and are
+    within 1% at 80 rows (0.5 s after the case's settling; 4 min on one core). They fall short by the vertex strip
+    [0, dx/2] along the floor: it has no weight, and its vertex particles interact neither with each other nor with
+    the other walls' elements, so it passes no force from one wall to the next. The fluid particles' own balance
+    gives the sides the traction of their layer [dx/2, H]: the lowest side-wall element carries 0.565-0.580 of
+    rho g (H - y)|s|, every other one 0.99-1.01. Measured 2026-12, side / bottom ratios: 0.954 / 0.958 at 20 rows,
+    0.982 / 0.981 at 40, 0.992 / 0.993 at 80 (corner element 0.565, 0.573, 0.580)."""
     m = hydrostatic.main(["--dx", "0.00625", "--t-end", "0.5", "--out", str(tmp_path), "--quiet"])["metrics"]
     assert m["particles_lost"] == 0
     assert abs(m["side_force_ratio"] - 1) < 0.01
