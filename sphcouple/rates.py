@@ -106,14 +106,15 @@ def fluid_rates(pos, vel, rho, P, V, mass, cell_of, cell_start, seg_count, seg_l
                 fluid_part = walls[20]
                 fluid_part[a, 0] = ax
                 fluid_part[a, 1] = ay
-            inv_gamma = 1.0 / walls[0][a]
-            wx, wy, wr = wall_rates(a, c, pos[a, 0], pos[a, 1], vxa, vya, vza, rho_a, P_a, inv_rho_a, inv_gamma,
-                                    seg_count, seg_lo, seg_hi, seg_shift, kind, inv_h, grad_norm, radius2,
-                                    viscosity, diffusion, walls)
-            ax = ax * inv_gamma + wx
-            ay = ay * inv_gamma + wy
-            az = az * inv_gamma
-            dr = dr * inv_gamma + wr
+            if walls[0][a] != 1.0:  # gamma_a = 1 exactly: no element meets a's support (walls.passes.fluid_gamma)
+                inv_gamma = 1.0 / walls[0][a]
+                wx, wy, wr = wall_rates(a, c, pos[a, 0], pos[a, 1], vxa, vya, vza, rho_a, P_a, inv_rho_a,
+                                        inv_gamma, seg_count, seg_lo, seg_hi, seg_shift, kind, inv_h, grad_norm,
+                                        radius2, viscosity, diffusion, walls)
+                ax = ax * inv_gamma + wx
+                ay = ay * inv_gamma + wy
+                az = az * inv_gamma
+                dr = dr * inv_gamma + wr
         if gravity is not None:
             ax += gravity[0]
             ay += gravity[1]

@@ -16,6 +16,8 @@ from .equations import element_pair_terms
 from .gamma2d import segment_gamma_deficit, segment_integral
 from .visibility import behind, element_hidden, hidden
 
+NEAR_ONE = 1.0 - 2.0 ** -53  # gamma of a particle that an element meets but whose deficits round off (`fluid_gamma`)
+
 
 @njit(cache=True, inline="always")
 def wall_rates(a, c, xa0, ya0, vxa, vya, vza, rho_a, P_a, inv_rho_a, inv_gamma, seg_count, seg_lo, seg_hi,
@@ -93,11 +95,16 @@ def fluid_gamma(pos, look, cell_of, seg_count, seg_lo, seg_hi, seg_shift, e_star
     Also sets a's visibility flag vis[0][a] (`visibility.behind` for an element with a non-zero shadow: only then
     can anything be hidden from a) and out_all[a], gamma over every element (out_all may be out): a first sweep
     over the elements does both, a second one, for flagged particles only, leaves the hidden elements out.
+
+    gamma_a = 1 exactly means that no element meets a's support (so no vertex is within it either): a particle
+    that an element meets but whose deficits round off (or cancel) to 0 gets 1 - 2^-53 instead, so that the loops
+    may skip the wall terms of the particles with gamma_a = 1 (`rates.fluid_rates`, the reactions) exactly.
     """
     flags = vis[0]
     for a in prange(pos.shape[0]):
         c = cell_of[a]
         flagged = False
+        touched = False
         g = 1.0
         for sweep in range(2):
             g = 1.0
@@ -113,9 +120,13 @@ def fluid_gamma(pos, look, cell_of, seg_count, seg_lo, seg_hi, seg_shift, e_star
                         continue
                     dg = segment_gamma_deficit(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1],
                                                enorm[s, 0], enorm[s, 1])
-                    if dg != 0.0 and behind(lx, ly, ep0[s, 0], ep0[s, 1], enorm[s, 0], enorm[s, 1]):
-                        seen_behind = True
+                    if dg != 0.0:
+                        touched = True
+                        if behind(lx, ly, ep0[s, 0], ep0[s, 1], enorm[s, 0], enorm[s, 1]):
+                            seen_behind = True
                     g -= dg
+            if touched and g == 1.0:
+                g = NEAR_ONE
             if sweep == 0:
                 out_all[a] = g
             if flagged or not seen_behind:
@@ -235,7 +246,8 @@ def element_reactions(pos, vel, rho, P, mass, gamma, fluid_part, cell_start, e_c
     (`fluid_part`): A_a / gamma_a = A_a + sum_s (dgamma_as / gamma_a) A_a, with dgamma_as the kernel mass in
     the shadow of s (1 - gamma_a = sum_s dgamma_as). A_a alone is antisymmetric between particles; the rest is
     what the walls do, so sum_s F_s = -sum_a m_a (dv_a/dt - g) to round-off (see `WallSystem.compute_forces`).
-    Pairs hidden by a wall (`visibility`) are skipped, as in the rates.
+    Pairs hidden by a wall (`visibility`) are skipped, as in the rates, and so are particles with gamma_a = 1 (no
+    element meets their support, `fluid_gamma`; the rates skip them too).
     """
     flags = vis[0]
     for s in prange(ep0.shape[0]):
@@ -247,6 +259,8 @@ def element_reactions(pos, vel, rho, P, mass, gamma, fluid_part, cell_start, e_c
         for k in range(seg_count[c]):
             lo, hi = segment_range(cell_start, seg_lo, seg_hi, c, k)
             for a in range(lo, hi):
+                if gamma[a] == 1.0:  # no element meets a's support (`fluid_gamma`): the rates skip a's wall terms
+                    continue
                 xa, ya, za = shifted(pos, a, seg_shift, c, k, 1.0)  # the image of a next to the element
                 I = kappa * segment_integral(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1])
                 if I == 0.0 or (flags[a] != 0 and element_hidden(vis, a, pos[a, 0], pos[a, 1], xa, ya, s)):
@@ -269,7 +283,7 @@ def element_reactions(pos, vel, rho, P, mass, gamma, fluid_part, cell_start, e_c
 def vertex_reactions(pos, vel, rho, P, V, mass, gamma, cell_start, v_cell, seg_count, seg_lo, seg_hi, seg_shift,
                      kind, inv_h, grad_norm, radius2, viscosity, vpos, vvel, vP, vV, vmass, vis, out):
     """R_v = -sum_a m_a f_av: the reaction of every vertex particle to its pair terms on fluid particles (hidden
-    pairs skipped, as in the rates)."""
+    pairs and particles with gamma_a = 1 skipped, as in the rates)."""
     flags = vis[0]
     for v in prange(vpos.shape[0]):
         c = v_cell[v]
@@ -278,6 +292,8 @@ def vertex_reactions(pos, vel, rho, P, V, mass, gamma, cell_start, v_cell, seg_c
         for k in range(seg_count[c]):
             lo, hi = segment_range(cell_start, seg_lo, seg_hi, c, k)
             for a in range(lo, hi):
+                if gamma[a] == 1.0:  # as in element_reactions
+                    continue
                 xa, ya, za = shifted(pos, a, seg_shift, c, k, 1.0)  # the image of a next to the vertex
                 rx = xa - vpos[v, 0]
                 ry = ya - vpos[v, 1]
