@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import csv
 import glob
 import io
 import json
@@ -45,6 +44,8 @@ sys.path.insert(0, str(ROOT / "cases"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import dam_break  # noqa: E402
 import pysph_peer  # noqa: E402
+
+from sphcouple.output import SUMMARY, read_probes, read_summary  # noqa: E402
 
 G = 9.81
 L_OURS = 0.146
@@ -111,15 +112,12 @@ def run_pysph_front(dx, outdir, python=None, extra=(), pfreq=20, t_end=PYSPH_T_E
 def ours(n, outdir, reuse=False):
     """Our column dam break at dx = L/n (run unless `reuse` and `outdir` holds a finished run; the case's own
     summary line is not printed); (T, Z, fluid particles, columns across the column)."""
-    if not (reuse and (Path(outdir) / "summary.json").exists()):
+    if not (reuse and (Path(outdir) / SUMMARY).exists()):
         with contextlib.redirect_stdout(io.StringIO()):
             dam_break.main(["--layout", "column", "--dx", repr(L_OURS / n), "--t-end", "0.3", "--out", str(outdir),
                             "--no-plot", "--quiet"])
-    summary = json.loads((Path(outdir) / "summary.json").read_text())
-    with open(Path(outdir) / "probes.csv") as f:
-        rows = list(csv.DictReader(f))
-    T = np.array([float(r["T"]) for r in rows])
-    Z = np.array([float(r["Z"]) for r in rows])
+    summary, probes = read_summary(outdir), read_probes(outdir)
+    T, Z = probes["T"], probes["Z"]
     p = summary["parameters"]
     return T, Z, summary["counts"]["fluid_particles"], round(p["L"] / p["dx"] - 0.5)
 
