@@ -217,8 +217,7 @@ class FluidSystem:
         if w is None:
             return None
         w.prepare(self, self.pos, self.rho, pressures=False)
-        return (w.gamma, w.vbins.cell_start, w.vbins.order, w.vpos, w.vV, w.ebins.cell_start, w.ebins.order, w.ep0,
-                w.ep1, w.ep2, w.enorm, w.ecen, w.reach2, self.h) + w.vis
+        return (w.gamma, w.vbins.cell_start, w.vbins.order, w.vpos, w.vV, w.enorm) + w.pairs.rows() + w.vis
 
     def compute_density_rate(self, pos, vel, rho):
         """Fill `drho` = drho/dt at positions `pos` (within the cell skin of the sorted ones), velocities `vel`

@@ -9,7 +9,7 @@ every element of a call, so it costs one predictable test per element.
 from numba import njit
 
 from .gamma2d import segment_gamma_deficit, segment_integral
-from .gamma3d import triangle_gamma_deficit, triangle_integral
+from .gamma3d import triangle_integral_and_deficit
 
 
 @njit(cache=True, inline="always")
@@ -24,26 +24,6 @@ def element_near(xa, ya, za, ecen, s, reach2):
 
 
 @njit(cache=True, inline="always")
-def element_integral(kind, h, xa, ya, za, ep0, ep1, ep2, s):
-    """I_as = int_s w(|r_a - r|) dGamma over element s (exact; 0 beyond 2h): grad gamma_as = I_as n_s."""
-    if ep2.shape[0] == 0:
-        return segment_integral(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1])
-    return triangle_integral(kind, h, xa, ya, za, ep0[s, 0], ep0[s, 1], ep0[s, 2], ep1[s, 0], ep1[s, 1],
-                             ep1[s, 2], ep2[s, 0], ep2[s, 1], ep2[s, 2])
-
-
-@njit(cache=True, inline="always")
-def element_gamma_deficit(kind, h, xa, ya, za, ep0, ep1, ep2, enorm, s):
-    """The kernel mass in the shadow of element s seen from r_a, signed (gamma_a = 1 - sum_s deficit)."""
-    if ep2.shape[0] == 0:
-        return segment_gamma_deficit(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1], enorm[s, 0],
-                                     enorm[s, 1])
-    return triangle_gamma_deficit(kind, h, xa, ya, za, ep0[s, 0], ep0[s, 1], ep0[s, 2], ep1[s, 0], ep1[s, 1],
-                                  ep1[s, 2], ep2[s, 0], ep2[s, 1], ep2[s, 2], enorm[s, 0], enorm[s, 1],
-                                  enorm[s, 2])
-
-
-@njit(cache=True, inline="always")
 def normal_distance(xa, ya, za, ep0, enorm, s):
     """d_as = n_s . (r_a - r_s0): the signed distance of r_a from the element's line or plane."""
     return (xa - ep0[s, 0]) * enorm[s, 0] + (ya - ep0[s, 1]) * enorm[s, 1] + (za - ep0[s, 2]) * enorm[s, 2]
@@ -54,3 +34,17 @@ def has_visibility(ep2):
     """Whether the thin-wall visibility rule (`visibility`) applies: 2-D walls (ep2 has no rows). 3-D walls are
     required to be thicker than the kernel support instead (`WallSystem.first_pair_through_walls`)."""
     return ep2.shape[0] == 0
+
+
+@njit(cache=True, inline="always")
+def element_integral_and_deficit(kind, h, xa, ya, za, ep0, ep1, ep2, enorm, s):
+    """(I_as, D_as): I_as = int_s w(|r_a - r|) dGamma over element s (exact; 0 beyond 2h), so that grad gamma_as =
+    I_as n_s, and D_as the kernel mass in the shadow of s seen from r_a, signed (gamma_a = 1 - sum_s D_as); a
+    triangle's both from one evaluation (`gamma3d.triangle_integral_and_deficit`)."""
+    if ep2.shape[0] == 0:
+        return (segment_integral(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1]),
+                segment_gamma_deficit(kind, h, xa, ya, ep0[s, 0], ep0[s, 1], ep1[s, 0], ep1[s, 1], enorm[s, 0],
+                                      enorm[s, 1]))
+    return triangle_integral_and_deficit(kind, h, xa, ya, za, ep0[s, 0], ep0[s, 1], ep0[s, 2], ep1[s, 0], ep1[s, 1],
+                                         ep1[s, 2], ep2[s, 0], ep2[s, 1], ep2[s, 2], enorm[s, 0], enorm[s, 1],
+                                         enorm[s, 2])

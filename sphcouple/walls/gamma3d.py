@@ -195,11 +195,12 @@ def _frame(h, ax, ay, az, x0, y0, z0, x1, y1, z1, x2, y2, z2):
 
 
 @njit(cache=True)
-def _interval(kind, which, j, dl, d2, t, c2, lo, hi):
-    """([Z_j]_lo^hi, phi(hi) - phi(lo)): Z_j = int_0^phi G_j(R) dphi (which = 0) or delta int_0^phi Q_j(R) dphi
-    (which = 1), phi = atan2(s, t). The recurrences run on the differences [J_k], [M_p] directly, the three
-    elementary functions as differences (atan2 of the angle between two vectors, asinh(x) - asinh(y) =
-    asinh(x sqrt(1 + y^2) - y sqrt(1 + x^2)) with that argument formed without cancellation)."""
+def _interval(kind, j, dl, d2, t, c2, lo, hi):
+    """([Z_j]_lo^hi for which = 0, the same for which = 1, phi(hi) - phi(lo)): Z_j = int_0^phi G_j(R) dphi
+    (which = 0) and delta int_0^phi Q_j(R) dphi (which = 1), phi = atan2(s, t), both from one run of the
+    recurrences. They run on the differences [J_k], [M_p] directly, the three elementary functions as differences
+    (atan2 of the angle between two vectors, asinh(x) - asinh(y) = asinh(x sqrt(1 + y^2) - y sqrt(1 + x^2)) with
+    that argument formed without cancellation)."""
     rh = math.sqrt(c2 + hi * hi)
     rl = math.sqrt(c2 + lo * lo)
     if hi * lo > 0.0:
@@ -212,7 +213,8 @@ def _interval(kind, which, j, dl, d2, t, c2, lo, hi):
     j_even = hi - lo  # [J_0]
     m_odd = t * j_odd + dl * dm_odd  # [M_1]
     m_even = dphi
-    acc = _CO[which, kind, j, 0] * dphi
+    acc0 = _CO[0, kind, j, 0] * dphi
+    acc1 = _CO[1, kind, j, 0] * dphi
     rkh = 1.0  # R_hi^(p - 2), R_lo^(p - 2)
     rkl = 1.0
     for p in range(2, _DEG[kind] + 3):
@@ -224,21 +226,23 @@ def _interval(kind, which, j, dl, d2, t, c2, lo, hi):
             if k > 0:
                 j_even = (hi * rkh - lo * rkl + k * c2 * j_even) / (k + 1)
             m_even = t * j_even + d2 * m_even
-            acc += _CO[which, kind, j, p] * m_even
+            acc0 += _CO[0, kind, j, p] * m_even
+            acc1 += _CO[1, kind, j, p] * m_even
         else:
             j_odd = (hi * rkh - lo * rkl + k * c2 * j_odd) / (k + 1)
             m_odd = t * j_odd + d2 * m_odd
-            acc += _CO[which, kind, j, p] * m_odd
-    if which == 1:
-        return dl * acc - _ABAR[kind, j] * dm_odd, dphi
-    return acc, dphi
+            acc0 += _CO[0, kind, j, p] * m_odd
+            acc1 += _CO[1, kind, j, p] * m_odd
+    return acc0, dl * acc1 - _ABAR[kind, j] * dm_odd, dphi
 
 
 @njit(cache=True)
-def _sub_triangle(kind, which, dl, d2, x, t, s0, s1):
-    """X (phi(s1) - phi(s0)) + sum_j [Z_j] over the s-intervals of [s0, s1] inside piece j (and inside R < 2)."""
+def _sub_triangle(kind, dl, d2, x0, x1, t, s0, s1):
+    """X (phi(s1) - phi(s0)) + sum_j [Z_j] over the s-intervals of [s0, s1] inside piece j (and inside R < 2), for
+    which = 0 and 1 (X = x0, x1)."""
     c2 = t * t + d2
-    total = 0.0
+    total0 = 0.0
+    total1 = 0.0
     covered = 0.0  # sum of the intervals' phi spans: the whole edge's when it lies inside the support
     inside = True
     for j in range(_NPIECE[kind]):
@@ -255,26 +259,29 @@ def _sub_triangle(kind, which, dl, d2, x, t, s0, s1):
             lo = max(s0, -ub)
             hi = min(s1, ub)
             if hi > lo:
-                v, dp = _interval(kind, which, j, dl, d2, t, c2, lo, hi)
-                total += v
+                v0, v1, dp = _interval(kind, j, dl, d2, t, c2, lo, hi)
+                total0 += v0
+                total1 += v1
                 covered += dp
         else:
             ua = math.sqrt(qa * qa - c2)
             lo = max(s0, ua)
             hi = min(s1, ub)
             if hi > lo:
-                v, dp = _interval(kind, which, j, dl, d2, t, c2, lo, hi)
-                total += v
+                v0, v1, dp = _interval(kind, j, dl, d2, t, c2, lo, hi)
+                total0 += v0
+                total1 += v1
                 covered += dp
             lo = max(s0, -ub)
             hi = min(s1, -ua)
             if hi > lo:
-                v, dp = _interval(kind, which, j, dl, d2, t, c2, lo, hi)
-                total += v
+                v0, v1, dp = _interval(kind, j, dl, d2, t, c2, lo, hi)
+                total0 += v0
+                total1 += v1
                 covered += dp
     if not inside:
         covered = math.atan2(t * (s1 - s0), t * t + s0 * s1)
-    return total + x * covered
+    return total0 + x0 * covered, total1 + x1 * covered
 
 
 @njit(cache=True, inline="always")
@@ -288,35 +295,51 @@ def _seg_dist2(t, s0, s1):
 
 
 @njit(cache=True)
-def _triangle_sum(kind, which, d, t0, t1, t2, a0, b0, a1, b1, a2, b2):
-    """sum_i sign(t_i) (sub-triangle i) = h I_T / alpha_3 (which = 0) or |D_T| = int_T Fbar delta / R^3 dS
-    (which = 1); exactly 0 when T is entirely beyond the support (its distance from r_a >= 2h)."""
+def _triangle_sum(kind, d, t0, t1, t2, a0, b0, a1, b1, a2, b2):
+    """(sum_i sign(t_i) (sub-triangle i) for which = 0 and 1) = (h I_T / alpha_3, |D_T| = int_T Fbar delta / R^3
+    dS); exactly (0, 0) when T is entirely beyond the support (its distance from r_a >= 2h)."""
     dl = abs(d)
     if dl >= 2.0:
-        return 0.0
+        return 0.0, 0.0
     d2 = dl * dl
     if t0 < 0.0 or t1 < 0.0 or t2 < 0.0:  # F outside T: distance to T from its edges
         if d2 + min(_seg_dist2(t0, a0, b0), _seg_dist2(t1, a1, b1), _seg_dist2(t2, a2, b2)) >= 4.0:
-            return 0.0
+            return 0.0, 0.0
     j = 0
     while j + 1 < _NPIECE[kind] and dl >= _QB[kind, j + 1]:
         j += 1
-    pw = 0.0  # sum_p co_p delta^p
+    pw0 = 0.0  # sum_p co_p delta^p
+    pw1 = 0.0
     dp = 1.0
     for p in range(_DEG[kind] + 3):
-        pw += _CO[which, kind, j, p] * dp
+        pw0 += _CO[0, kind, j, p] * dp
+        pw1 += _CO[1, kind, j, p] * dp
         dp *= dl
-    x = -pw if which == 0 else _ABAR[kind, j] - dl * pw
+    x0 = -pw0
+    x1 = _ABAR[kind, j] - dl * pw1
     # a sub-triangle with F on its edge's line has no area (skipped below |t| = 1e-150, which also keeps
     # c^2 = t^2 + delta^2 > 0; what that leaves out is O(t / delta))
-    total = 0.0
-    if abs(t0) > _T_MIN:
-        total += math.copysign(1.0, t0) * _sub_triangle(kind, which, dl, d2, x, abs(t0), a0, b0)
-    if abs(t1) > _T_MIN:
-        total += math.copysign(1.0, t1) * _sub_triangle(kind, which, dl, d2, x, abs(t1), a1, b1)
-    if abs(t2) > _T_MIN:
-        total += math.copysign(1.0, t2) * _sub_triangle(kind, which, dl, d2, x, abs(t2), a2, b2)
-    return total
+    total0 = 0.0
+    total1 = 0.0
+    for t, lo, hi in ((t0, a0, b0), (t1, a1, b1), (t2, a2, b2)):
+        if abs(t) > _T_MIN:
+            sign = math.copysign(1.0, t)
+            v0, v1 = _sub_triangle(kind, dl, d2, x0, x1, abs(t), lo, hi)
+            total0 += sign * v0
+            total1 += sign * v1
+    return total0, total1
+
+
+@njit(cache=True)
+def triangle_integral_and_deficit(kind, h, ax, ay, az, x0, y0, z0, x1, y1, z1, x2, y2, z2, nx, ny, nz):
+    """(I_T, D_T) from one evaluation of the geometry and the recurrences (`triangle_integral`,
+    `triangle_gamma_deficit`), as the wall loops need both for every pair (`walls.pair_table`)."""
+    ok, d, mx, my, mz, t0, t1, t2, a0, b0, a1, b1, a2, b2 = _frame(h, ax, ay, az, x0, y0, z0, x1, y1, z1, x2, y2, z2)
+    if not ok:
+        return 0.0, 0.0
+    s0, s1 = _triangle_sum(kind, d, t0, t1, t2, a0, b0, a1, b1, a2, b2)
+    sigma = 1.0 if d * (mx * nx + my * ny + mz * nz) >= 0.0 else -1.0
+    return _ALPHA3[kind] / h * s0, sigma * s1
 
 
 @njit(cache=True)
@@ -324,10 +347,7 @@ def triangle_integral(kind, h, ax, ay, az, x0, y0, z0, x1, y1, z1, x2, y2, z2):
     """I_T = int_T w(|r_a - r|) dS over the triangle p0 p1 p2 (exact; 0 beyond 2h); grad gamma_aT = n_T I_T.
 
     I_T = alpha_3 / h sum_i sign(t_i) [-G(delta) (phi(s1_i) - phi(s0_i)) + sum_j Z_j] (module docstring)."""
-    ok, d, mx, my, mz, t0, t1, t2, a0, b0, a1, b1, a2, b2 = _frame(h, ax, ay, az, x0, y0, z0, x1, y1, z1, x2, y2, z2)
-    if not ok:
-        return 0.0
-    return _ALPHA3[kind] / h * _triangle_sum(kind, 0, d, t0, t1, t2, a0, b0, a1, b1, a2, b2)
+    return triangle_integral_and_deficit(kind, h, ax, ay, az, x0, y0, z0, x1, y1, z1, x2, y2, z2, 0.0, 0.0, 1.0)[0]
 
 
 @njit(cache=True)
@@ -337,11 +357,7 @@ def triangle_gamma_deficit(kind, h, ax, ay, az, x0, y0, z0, x1, y1, z1, x2, y2, 
     sigma_T = +1 when n . (r_a - p0) >= 0 (n: unit normal into the fluid), -1 otherwise. Exactly on T's plane
     (d == 0) this is the limit along +n, (in-plane angle of T seen from r_a) / (4 pi): 1/2 inside T, 0 outside (on
     T's boundary rounding picks the side: use triangle_gamma_deficit_dir for points on the wall)."""
-    ok, d, mx, my, mz, t0, t1, t2, a0, b0, a1, b1, a2, b2 = _frame(h, ax, ay, az, x0, y0, z0, x1, y1, z1, x2, y2, z2)
-    if not ok:
-        return 0.0
-    sigma = 1.0 if d * (mx * nx + my * ny + mz * nz) >= 0.0 else -1.0
-    return sigma * _triangle_sum(kind, 1, d, t0, t1, t2, a0, b0, a1, b1, a2, b2)
+    return triangle_integral_and_deficit(kind, h, ax, ay, az, x0, y0, z0, x1, y1, z1, x2, y2, z2, nx, ny, nz)[1]
 
 
 @njit(cache=True)
@@ -357,7 +373,7 @@ def triangle_gamma_deficit_dir(kind, h, ax, ay, az, x0, y0, z0, x1, y1, z1, x2, 
         return 0.0
     if abs(d) > ON_LINE_TOL:
         sigma = 1.0 if d * (mx * nx + my * ny + mz * nz) >= 0.0 else -1.0
-        return sigma * _triangle_sum(kind, 1, d, t0, t1, t2, a0, b0, a1, b1, a2, b2)
+        return sigma * _triangle_sum(kind, d, t0, t1, t2, a0, b0, a1, b1, a2, b2)[1]
     sigma = 1.0 if nx * ux + ny * uy + nz * uz >= 0.0 else -1.0
     if min(t0, t1, t2) < -ON_LINE_TOL:
         return 0.0

@@ -6,8 +6,9 @@ a segment or a triangle by its corner tables.
 
 Vertex particles and element centres are binned on the fluid's grid (`cells.PointBins`), so the fluid's
 segment tables find them; the grid's cells are wide enough (radius 2h + half the longest element) for an
-element whose centre is that far to be found. Every loop skips the pairs that a wall separates inside the
-support (`visibility`: thin structures), with the same predicate, so that action and reaction stay equal.
+element whose centre is that far to be found. The element loops read the pairs of `pair_table` (found and
+evaluated once per `WallSystem.prepare`). Every loop skips the pairs that a wall separates inside the support
+(`visibility`: thin structures), with the same predicate, so that action and reaction stay equal.
 """
 from numba import njit, prange
 
@@ -15,7 +16,7 @@ from ..cells import segment_range, shifted
 from ..equations import delta_sph_rate
 from ..kernels import kernel_dfdq_over_q, kernel_f
 from ..pairs import pair_vector, particle_pair
-from .elements import element_gamma_deficit, element_integral, element_near, has_visibility, normal_distance
+from .elements import has_visibility, normal_distance
 from .equations import element_pair_terms
 from .visibility import behind, element_hidden, hidden
 
@@ -35,11 +36,11 @@ def wall_rates(a, c, xa0, ya0, za0, vxa, vya, vza, rho_a, P_a, inv_rho_a, inv_ga
     ends (exact for a linear density field): without them the diffusion is truncated at the wall and the tank at
     rest grows acoustic modes (docs/walls.md).
     """
-    (gamma, v_start, v_order, vpos, vvel, vP, vV, vmass, e_start, e_order, ep0, ep1, ep2, enorm, evel, erho, eP,
-     mu2, d_min, h, shear, fluid_part, kappa, vrho, ecen, reach2) = walls[:26]
-    # the `visibility` tuple is walls[26:] (flat: a parallel loop takes a tuple of arrays, not a nested one), sliced
+    (gamma, v_start, v_order, vpos, vvel, vP, vV, vmass, p_start, p_end, ep0, p_elem, p_shift, enorm, evel, erho,
+     eP, mu2, d_min, p_integral, shear, fluid_part, kappa, vrho) = walls[:24]
+    # the `visibility` tuple is walls[24:] (flat: a parallel loop takes a tuple of arrays, not a nested one), sliced
     # only where a is flagged (behind an element within 2h): a tuple of arrays built per particle costs ~15% here
-    flagged = walls[26][a] != 0
+    flagged = walls[24][a] != 0
     px = 0.0
     py = 0.0
     pz = 0.0
@@ -61,7 +62,7 @@ def wall_rates(a, c, xa0, ya0, za0, vxa, vya, vza, rho_a, P_a, inv_rho_a, inv_ga
         for j in range(lo, hi):
             v = v_order[j]
             rx, ry, rz, r2 = pair_vector(xa, ya, za, vpos, v)
-            if r2 >= radius2 or (flagged and hidden(walls[26:], a, xa0, ya0, rx, ry, -1, v)):
+            if r2 >= radius2 or (flagged and hidden(walls[24:], a, xa0, ya0, rx, ry, -1, v)):
                 continue
             F = grad_norm * kernel_dfdq_over_q(kind, (r2 ** 0.5) * inv_h)
             qx, qy, qz, qr = particle_pair(vxa, vya, vza, P_a, inv_rho_a, rx, ry, rz, F, vvel, vP, vV, vmass, v,
@@ -72,39 +73,40 @@ def wall_rates(a, c, xa0, ya0, za0, vxa, vya, vza, rho_a, P_a, inv_rho_a, inv_ga
             pr += qr
             if diffusion is not None:
                 dd += delta_sph_rate(vV[v], rho_a, vrho[v], g2x, g2y, g2z, rx, ry, rz, F)
-        lo, hi = segment_range(e_start, seg_lo, seg_hi, c, k)
-        for j in range(lo, hi):
-            s = e_order[j]
-            if not element_near(xa, ya, za, ecen, s, reach2):
-                continue
-            I = kappa * element_integral(kind, h, xa, ya, za, ep0, ep1, ep2, s)
-            if I == 0.0 or (flagged and element_hidden(walls[26:], a, xa0, ya0, xa, ya, s)):
-                continue
-            d_as = normal_distance(xa, ya, za, ep0, enorm, s)
-            ex, ey, ez, er = element_pair_terms(I, enorm[s, 0], enorm[s, 1], enorm[s, 2], rho_a, P_a, inv_gamma,
-                                                vxa - evel[s, 0], vya - evel[s, 1], vza - evel[s, 2], erho[s], eP[s],
-                                                d_as, mu2, d_min, shear[a])
-            wx += ex
-            wy += ey
-            wz += ez
-            wr += er
+    for p in range(p_start[a], p_end[a]):  # the element pairs (`pair_table`)
+        I = kappa * p_integral[p]
+        s = p_elem[p]
+        k = p_shift[p]
+        xa = xa0 - seg_shift[c, k, 0]
+        ya = ya0 - seg_shift[c, k, 1]
+        za = za0 - seg_shift[c, k, 2]
+        if I == 0.0 or (flagged and element_hidden(walls[24:], a, xa0, ya0, xa, ya, s)):
+            continue
+        d_as = normal_distance(xa, ya, za, ep0, enorm, s)
+        ex, ey, ez, er = element_pair_terms(I, enorm[s, 0], enorm[s, 1], enorm[s, 2], rho_a, P_a, inv_gamma,
+                                            vxa - evel[s, 0], vya - evel[s, 1], vza - evel[s, 2], erho[s], eP[s],
+                                            d_as, mu2, d_min, shear[a])
+        wx += ex
+        wy += ey
+        wz += ez
+        wr += er
     if diffusion is not None:
         pr += diffusion[0] * dd
     return px * inv_gamma + wx, py * inv_gamma + wy, pz * inv_gamma + wz, pr * inv_gamma + wr
 
 
 @njit(cache=True, parallel=True)
-def fluid_gamma(pos, look, cell_of, seg_count, seg_lo, seg_hi, seg_shift, e_start, e_order, ep0, ep1, ep2, enorm,
-                ecen, reach2, kind, h, vis, out, out_all):
-    """gamma_a = 1 - sum_s (kernel mass in the shadow of s) for every fluid particle (analytic, `gamma2d`,
-    `gamma3d`), over
-    the elements s not hidden from a (`visibility`: the kernel mass of a's side of every wall inside the support),
-    hidden as seen from look[a]: pos itself, or, for vertex particles (`WallSystem.attach`), r_v moved off the wall
-    into the fluid (from r_v itself the segment to the far face of a thin wall crosses nothing).
+def fluid_gamma(look, cell_of, seg_shift, p_start, p_end, p_elem, p_shift, p_deficit, ep0, ep2, enorm, vis, out,
+                out_all):
+    """gamma_a = 1 - sum_s D_as for every point a of a pair table (`pair_table`: fluid particles, or vertex
+    particles in `WallSystem.attach`), over the elements s not hidden from a (`visibility`: the kernel mass of a's
+    side of every wall inside the support), hidden as seen from look[a]: a itself, or, for vertex particles, r_v
+    moved off the wall into the fluid (from r_v itself the segment to the far face of a thin wall crosses
+    nothing).
 
     Also sets a's visibility flag vis[0][a] (`visibility.behind` for an element with a non-zero shadow: only then
     can anything be hidden from a) and out_all[a], gamma over every element (out_all may be out): a first sweep
-    over the elements does both, a second one, for flagged particles only, leaves the hidden elements out. 3-D
+    over the pairs does both, a second one, for flagged particles only, leaves the hidden elements out. 3-D
     walls flag nothing (`elements.has_visibility`).
 
     gamma_a = 1 exactly means that no element meets a's support (so no vertex is within it either): a particle
@@ -113,7 +115,7 @@ def fluid_gamma(pos, look, cell_of, seg_count, seg_lo, seg_hi, seg_shift, e_star
     """
     flags = vis[0]
     thin = has_visibility(ep2)
-    for a in prange(pos.shape[0]):
+    for a in prange(out.shape[0]):
         c = cell_of[a]
         flagged = False
         touched = False
@@ -121,22 +123,19 @@ def fluid_gamma(pos, look, cell_of, seg_count, seg_lo, seg_hi, seg_shift, e_star
         for sweep in range(2):
             g = 1.0
             seen_behind = False
-            for k in range(seg_count[c]):
-                xa, ya, za = shifted(pos, a, seg_shift, c, k, -1.0)
+            for p in range(p_start[a], p_end[a]):
+                s = p_elem[p]
+                k = p_shift[p]
                 lx = look[a, 0] - seg_shift[c, k, 0]
                 ly = look[a, 1] - seg_shift[c, k, 1]
-                lo, hi = segment_range(e_start, seg_lo, seg_hi, c, k)
-                for j in range(lo, hi):
-                    s = e_order[j]
-                    if not element_near(xa, ya, za, ecen, s, reach2) or (
-                            flagged and element_hidden(vis, a, look[a, 0], look[a, 1], lx, ly, s)):
-                        continue
-                    dg = element_gamma_deficit(kind, h, xa, ya, za, ep0, ep1, ep2, enorm, s)
-                    if dg != 0.0:
-                        touched = True
-                        if thin and behind(lx, ly, ep0[s, 0], ep0[s, 1], enorm[s, 0], enorm[s, 1]):
-                            seen_behind = True
-                    g -= dg
+                if flagged and element_hidden(vis, a, look[a, 0], look[a, 1], lx, ly, s):
+                    continue
+                dg = p_deficit[p]
+                if dg != 0.0:
+                    touched = True
+                    if thin and behind(lx, ly, ep0[s, 0], ep0[s, 1], enorm[s, 0], enorm[s, 1]):
+                        seen_behind = True
+                g -= dg
             if touched and g == 1.0:
                 g = NEAR_ONE
             if sweep == 0:
@@ -151,13 +150,12 @@ def fluid_gamma(pos, look, cell_of, seg_count, seg_lo, seg_hi, seg_shift, e_star
 
 
 @njit(cache=True, inline="always")
-def first_moment(a, c, pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind, h, inv_h, grad_norm,
-                 radius2, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, ep2, enorm, ecen, reach2, kappa,
-                 vis):
-    """(m_x, m_y, m_z, g_x, g_y, g_z) of fluid particle a: the particle sum's first moment m_a = sum_b V_b grad_a w_ab over
-    fluid and vertex particles, and the analytic grad gamma_a = sum_s I_as n_s (equal in the continuum), both with
-    the fluid's lattice factor kappa (grad_norm carries it for m_a); vertices and elements hidden from a
-    (`visibility`) left out."""
+def first_moment(a, c, pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind, inv_h, grad_norm, radius2,
+                 v_start, v_order, vpos, vV, p_start, p_end, p_elem, p_shift, p_integral, enorm, kappa, vis):
+    """(m_x, m_y, m_z, g_x, g_y, g_z) of fluid particle a: the particle sum's first moment m_a = sum_b V_b grad_a
+    w_ab over fluid and vertex particles, and the analytic grad gamma_a = sum_s I_as n_s (equal in the continuum;
+    the pairs of `pair_table`), both with the fluid's lattice factor kappa (grad_norm carries it for m_a);
+    vertices and elements hidden from a (`visibility`) left out."""
     mx = 0.0
     my = 0.0
     mz = 0.0
@@ -186,23 +184,23 @@ def first_moment(a, c, pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift,
             mx += F * rx
             my += F * ry
             mz += F * rz
-        lo, hi = segment_range(e_start, seg_lo, seg_hi, c, k)
-        for j in range(lo, hi):
-            s = e_order[j]
-            if not element_near(xa, ya, za, ecen, s, reach2) or (
-                    flagged and element_hidden(vis, a, pos[a, 0], pos[a, 1], xa, ya, s)):
+    for p in range(p_start[a], p_end[a]):
+        s = p_elem[p]
+        if flagged:
+            xa, ya, za = shifted(pos, a, seg_shift, c, p_shift[p], -1.0)
+            if element_hidden(vis, a, pos[a, 0], pos[a, 1], xa, ya, s):
                 continue
-            I = kappa * element_integral(kind, h, xa, ya, za, ep0, ep1, ep2, s)
-            gx += I * enorm[s, 0]
-            gy += I * enorm[s, 1]
-            gz += I * enorm[s, 2]
+        I = kappa * p_integral[p]
+        gx += I * enorm[s, 0]
+        gy += I * enorm[s, 1]
+        gz += I * enorm[s, 2]
     return mx, my, mz, gx, gy, gz
 
 
 @njit(cache=True, parallel=True)
-def shear_moment_factors(pos, V, gamma, cell_of, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind, h, inv_h,
-                         grad_norm, radius2, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, ep2, enorm, ecen,
-                         reach2, kappa, vis, out):
+def shear_moment_factors(pos, V, gamma, cell_of, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind, inv_h,
+                         grad_norm, radius2, v_start, v_order, vpos, vV, p_start, p_end, p_elem, p_shift, p_integral,
+                         enorm, kappa, vis, out):
     """c_a = m_a . grad gamma_a / |grad gamma_a|^2 (`first_moment`) for particles near a wall, 1 elsewhere
     (see `walls.equations`)."""
     for a in prange(pos.shape[0]):
@@ -210,23 +208,23 @@ def shear_moment_factors(pos, V, gamma, cell_of, cell_start, seg_count, seg_lo, 
         if gamma[a] >= 1.0:
             continue
         mx, my, mz, gx, gy, gz = first_moment(a, cell_of[a], pos, V, cell_start, seg_count, seg_lo, seg_hi,
-                                              seg_shift, kind, h, inv_h, grad_norm, radius2, v_start, v_order, vpos,
-                                              vV, e_start, e_order, ep0, ep1, ep2, enorm, ecen, reach2, kappa, vis)
+                                              seg_shift, kind, inv_h, grad_norm, radius2, v_start, v_order, vpos,
+                                              vV, p_start, p_end, p_elem, p_shift, p_integral, enorm, kappa, vis)
         g2 = gx * gx + gy * gy + gz * gz
         if g2 > 0.0:
             out[a] = (mx * gx + my * gy + mz * gz) / g2
 
 
 @njit(cache=True, parallel=True)
-def packing_residual(pos, V, cell_of, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind, h, inv_h, grad_norm,
-                     radius2, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, ep2, enorm, ecen, reach2, kappa,
+def packing_residual(pos, V, cell_of, cell_start, seg_count, seg_lo, seg_hi, seg_shift, kind, inv_h, grad_norm,
+                     radius2, v_start, v_order, vpos, vV, p_start, p_end, p_elem, p_shift, p_integral, enorm, kappa,
                      vis, out):
     """R_a = m_a - grad gamma_a (`first_moment`) of every fluid particle into out (N, d), d = 2 or 3: what
     `sphcouple.packing` drives to 0."""
     for a in prange(pos.shape[0]):
         mx, my, mz, gx, gy, gz = first_moment(a, cell_of[a], pos, V, cell_start, seg_count, seg_lo, seg_hi,
-                                              seg_shift, kind, h, inv_h, grad_norm, radius2, v_start, v_order, vpos,
-                                              vV, e_start, e_order, ep0, ep1, ep2, enorm, ecen, reach2, kappa, vis)
+                                              seg_shift, kind, inv_h, grad_norm, radius2, v_start, v_order, vpos,
+                                              vV, p_start, p_end, p_elem, p_shift, p_integral, enorm, kappa, vis)
         out[a, 0] = mx - gx
         out[a, 1] = my - gy
         if out.shape[1] > 2:
@@ -260,47 +258,44 @@ def vertex_pressure(vpos, v_cell, pos, p, rho, V, cell_start, seg_count, seg_lo,
 
 
 @njit(cache=True, parallel=True)
-def element_reactions(pos, vel, rho, P, mass, gamma, fluid_part, cell_start, e_cell, seg_count, seg_lo, seg_hi,
-                      seg_shift, kind, h, ep0, ep1, ep2, enorm, ecen, reach2, evel, erho, eP, mu2, d_min, shear, kappa,
-                      vis, out):
-    """F_s = -sum_a m_a f_as: the reaction of every element to the terms it puts on fluid particles.
+def element_reactions(pos, vel, rho, P, mass, gamma, fluid_part, cell_of, seg_shift, e_first, e_pair, p_owner,
+                      p_shift, p_integral, p_deficit, ep0, enorm, evel, erho, eP, mu2, d_min, shear, kappa, vis, out):
+    """F_s = -sum_a m_a f_as: the reaction of every element to the terms it puts on fluid particles (its pairs,
+    `pair_table`, by element).
 
     f_as holds the element's boundary terms and its share of the renormalisation of the fluid-fluid sum A_a
-    (`fluid_part`): A_a / gamma_a = A_a + sum_s (dgamma_as / gamma_a) A_a, with dgamma_as the kernel mass in
-    the shadow of s (1 - gamma_a = sum_s dgamma_as). A_a alone is antisymmetric between particles; the rest is
-    what the walls do, so sum_s F_s = -sum_a m_a (dv_a/dt - g) to round-off (see `WallSystem.compute_forces`).
-    Pairs hidden by a wall (`visibility`) are skipped, as in the rates, and so are particles with gamma_a = 1 (no
-    element meets their support, `fluid_gamma`; the rates skip them too).
+    (`fluid_part`): A_a / gamma_a = A_a + sum_s (D_as / gamma_a) A_a, with D_as the kernel mass in the shadow of
+    s (1 - gamma_a = sum_s D_as). A_a alone is antisymmetric between particles; the rest is what the walls do, so
+    sum_s F_s = -sum_a m_a (dv_a/dt - g) to round-off (see `WallSystem.compute_forces`). Pairs hidden by a wall
+    (`visibility`) are skipped, as in the rates, and so are particles with gamma_a = 1 (no element meets their
+    support, `fluid_gamma`; the rates skip them too).
     """
     flags = vis[0]
-    for s in prange(ep0.shape[0]):
-        c = e_cell[s]
+    for s in prange(out.shape[0]):
         fx = 0.0
         fy = 0.0
         fz = 0.0
         nx = enorm[s, 0]
         ny = enorm[s, 1]
         nz = enorm[s, 2]
-        for k in range(seg_count[c]):
-            lo, hi = segment_range(cell_start, seg_lo, seg_hi, c, k)
-            for a in range(lo, hi):
-                if gamma[a] == 1.0:  # no element meets a's support (`fluid_gamma`): the rates skip a's wall terms
-                    continue
-                xa, ya, za = shifted(pos, a, seg_shift, c, k, 1.0)  # the image of a next to the element
-                if not element_near(xa, ya, za, ecen, s, reach2):
-                    continue
-                I = kappa * element_integral(kind, h, xa, ya, za, ep0, ep1, ep2, s)
-                if I == 0.0 or (flags[a] != 0 and element_hidden(vis, a, pos[a, 0], pos[a, 1], xa, ya, s)):
-                    continue
-                d_as = normal_distance(xa, ya, za, ep0, enorm, s)
-                inv_gamma = 1.0 / gamma[a]
-                ex, ey, ez, er = element_pair_terms(I, nx, ny, nz, rho[a], P[a], inv_gamma, vel[a, 0] - evel[s, 0],
-                                                    vel[a, 1] - evel[s, 1], vel[a, 2] - evel[s, 2], erho[s], eP[s],
-                                                    d_as, mu2, d_min, shear[a])
-                share = inv_gamma * element_gamma_deficit(kind, h, xa, ya, za, ep0, ep1, ep2, enorm, s)
-                fx -= mass[a] * (ex + share * fluid_part[a, 0])
-                fy -= mass[a] * (ey + share * fluid_part[a, 1])
-                fz -= mass[a] * (ez + share * fluid_part[a, 2])
+        for j in range(e_first[s], e_first[s + 1]):
+            p = e_pair[j]
+            a = p_owner[p]
+            if gamma[a] == 1.0:  # no element meets a's support (`fluid_gamma`): the rates skip a's wall terms
+                continue
+            I = kappa * p_integral[p]
+            xa, ya, za = shifted(pos, a, seg_shift, cell_of[a], p_shift[p], -1.0)  # the image of a next to s
+            if I == 0.0 or (flags[a] != 0 and element_hidden(vis, a, pos[a, 0], pos[a, 1], xa, ya, s)):
+                continue
+            d_as = normal_distance(xa, ya, za, ep0, enorm, s)
+            inv_gamma = 1.0 / gamma[a]
+            ex, ey, ez, er = element_pair_terms(I, nx, ny, nz, rho[a], P[a], inv_gamma, vel[a, 0] - evel[s, 0],
+                                                vel[a, 1] - evel[s, 1], vel[a, 2] - evel[s, 2], erho[s], eP[s], d_as,
+                                                mu2, d_min, shear[a])
+            share = inv_gamma * p_deficit[p]
+            fx -= mass[a] * (ex + share * fluid_part[a, 0])
+            fy -= mass[a] * (ey + share * fluid_part[a, 1])
+            fz -= mass[a] * (ez + share * fluid_part[a, 2])
         out[s, 0] = fx
         out[s, 1] = fy
         out[s, 2] = fz

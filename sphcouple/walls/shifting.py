@@ -20,15 +20,15 @@ an element never acted).
 The free-surface test counts the kernel mass the walls take: S_a = sum_b V_b w_ab + (1 - gamma_a), b over fluid
 and vertex particles, is about 1 at a wall and falls only where a free surface cuts the support.
 
-`walls` is the tuple `FluidSystem._shifting_walls` builds: (gamma, v_start, v_order, vpos, vV, e_start, e_order,
-ep0, ep1, ep2, enorm, ecen, reach2, h) followed by the `visibility` tuple (flat, as in `passes.wall_rates`).
+`walls` is the tuple `FluidSystem._shifting_walls` builds: (gamma, v_start, v_order, vpos, vV, enorm, p_start,
+p_end, p_elem, p_shift, p_integral) (the element pairs of `pair_table`) followed by the `visibility` tuple (flat,
+as in `passes.wall_rates`).
 """
 from numba import njit
 
 from ..cells import segment_range, shifted
 from ..kernels import kernel_dfdq_over_q, kernel_f
 from ..pairs import pair_vector
-from .elements import element_integral, element_near
 from .visibility import element_hidden, hidden
 
 
@@ -38,8 +38,8 @@ def wall_shift_sums(a, c, pos, seg_count, seg_lo, seg_hi, seg_shift, kind, inv_h
     """(S, m_x, m_y, m_z) the walls add to particle a's shifting sums: S = sum_v V_v w_av + (1 - gamma_a) and
     m = sum_v V_v grad_a w_av - grad gamma_a (vertex particles v, elements s; those hidden from a left out;
     grad_norm and I_as without the lattice factor, as the fluid sum of the shift)."""
-    gamma, v_start, v_order, vpos, vV, e_start, e_order, ep0, ep1, ep2, enorm, ecen, reach2, h = walls[:14]
-    flagged = walls[14][a] != 0
+    gamma, v_start, v_order, vpos, vV, enorm, p_start, p_end, p_elem, p_shift, p_integral = walls[:11]
+    flagged = walls[11][a] != 0
     S = 1.0 - gamma[a]
     mx = 0.0
     my = 0.0
@@ -50,7 +50,7 @@ def wall_shift_sums(a, c, pos, seg_count, seg_lo, seg_hi, seg_shift, kind, inv_h
         for j in range(lo, hi):
             v = v_order[j]
             rx, ry, rz, r2 = pair_vector(xa, ya, za, vpos, v)
-            if r2 >= radius2 or (flagged and hidden(walls[14:], a, pos[a, 0], pos[a, 1], rx, ry, -1, v)):
+            if r2 >= radius2 or (flagged and hidden(walls[11:], a, pos[a, 0], pos[a, 1], rx, ry, -1, v)):
                 continue
             q = (r2 ** 0.5) * inv_h
             S += vV[v] * w_norm * kernel_f(kind, q)
@@ -58,14 +58,14 @@ def wall_shift_sums(a, c, pos, seg_count, seg_lo, seg_hi, seg_shift, kind, inv_h
             mx += F * rx
             my += F * ry
             mz += F * rz
-        lo, hi = segment_range(e_start, seg_lo, seg_hi, c, k)
-        for j in range(lo, hi):
-            s = e_order[j]
-            if not element_near(xa, ya, za, ecen, s, reach2) or (
-                    flagged and element_hidden(walls[14:], a, pos[a, 0], pos[a, 1], xa, ya, s)):
+    for p in range(p_start[a], p_end[a]):
+        s = p_elem[p]
+        if flagged:
+            xa, ya, za = shifted(pos, a, seg_shift, c, p_shift[p], -1.0)
+            if element_hidden(walls[11:], a, pos[a, 0], pos[a, 1], xa, ya, s):
                 continue
-            I = element_integral(kind, h, xa, ya, za, ep0, ep1, ep2, s)
-            mx -= I * enorm[s, 0]
-            my -= I * enorm[s, 1]
-            mz -= I * enorm[s, 2]
+        I = p_integral[p]
+        mx -= I * enorm[s, 0]
+        my -= I * enorm[s, 1]
+        mz -= I * enorm[s, 2]
     return S, mx, my, mz

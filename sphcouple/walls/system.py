@@ -6,6 +6,7 @@ import numpy as np
 from ..capacity import resize_rows
 from ..cells import PointBins
 from . import gamma2d, gamma3d
+from .pair_table import ElementPairs
 from .passes import (element_reactions, first_pair_through_walls, fluid_gamma, packing_residual,
                      shear_moment_factors, vertex_pressure, vertex_reactions)
 from .thickness import first_thin_vertex
@@ -66,6 +67,7 @@ class WallSystem:
         self.vshare = 1.0 / counts
         self.vbins = PointBins(k)
         self.ebins = PointBins(m)
+        self.pairs = ElementPairs()  # the (fluid particle, element) pairs of the last `prepare`
         if d == 2:
             self.e_prev, self.e_next = geometry.element_prev, geometry.element_next
         else:  # the arcs of `visibility` are 2-D: 3-D walls have no thin-wall rule (`first_pair_through_walls`)
@@ -130,8 +132,10 @@ class WallSystem:
         start = np.array([0, m], dtype=np.int64)
         table = (np.array([len(images)], dtype=np.int64), one, one, images[None, :, :], start, np.arange(m))
         every, seen = np.empty(k), np.empty(k)
-        fluid_gamma(self.vpos, apos, cell_of, *table, self.ep0, self.ep1, self.ep2, self.enorm, self.ecen,
-                    self.reach2, fluid.kernel.kind, fluid.h,
+        pairs = ElementPairs()
+        pairs.build(self.vpos, cell_of, table, self.ep0, self.ep1, self.ep2, self.enorm, self.ecen, self.reach2,
+                    fluid.kernel.kind, fluid.h, by_element=False)
+        fluid_gamma(apos, cell_of, table[3], *pairs.rows()[:4], pairs.deficit, self.ep0, self.ep2, self.enorm,
                     self._visibility(np.zeros(k, dtype=np.uint8), cell_of, table), seen, every)
         return seen - every
 
@@ -208,8 +212,9 @@ class WallSystem:
 
     # --- state from the fluid -------------------------------------------------------------------------
     def prepare(self, fluid, pos, rho, pressures=True):
-        """Bin vertices and elements, compute gamma of the fluid particles at `pos` and (if `pressures`) the
-        vertex and element p and rho from the fluid (which needs the fluid's p and V at `rho`)."""
+        """Bin vertices and elements, find and evaluate the (particle, element) pairs at `pos` (`pair_table`: every
+        wall loop until the next `prepare` reads them), compute gamma of the fluid particles and (if `pressures`)
+        the vertex and element p and rho from the fluid (which needs the fluid's p and V at `rho`)."""
         cells = fluid.cells
         self.vbins.update(cells, self.vpos)
         self.ebins.update(cells, self.ecen)
@@ -220,8 +225,11 @@ class WallSystem:
         seg = (cells.seg_count, cells.seg_lo, cells.seg_hi, cells.seg_shift)
         table = (*seg, self.ebins.cell_start, self.ebins.order)
         self.vis = self._visibility(self.flags, cells.cell_sorted, table)
-        fluid_gamma(pos, pos, cells.cell_sorted, *table, self.ep0, self.ep1, self.ep2, self.enorm, self.ecen,
-                    self.reach2, fluid.kernel.kind, fluid.h, self.vis, self.gamma, self.gamma)  # sets self.flags
+        pairs = self.pairs
+        pairs.build(pos, cells.cell_sorted, table, self.ep0, self.ep1, self.ep2, self.enorm, self.ecen, self.reach2,
+                    fluid.kernel.kind, fluid.h)
+        fluid_gamma(pos, cells.cell_sorted, cells.seg_shift, *pairs.rows()[:4], pairs.deficit, self.ep0, self.ep2,
+                    self.enorm, self.vis, self.gamma, self.gamma)  # sets self.flags
         if not pressures:
             return
         vertex_pressure(self.vpos, self.vbins.cell_of, pos, fluid.p, rho, fluid.vol, cells.cell_start, *seg,
@@ -257,9 +265,8 @@ class WallSystem:
         """Arguments of the first-moment passes after (pos, V[, gamma]) (`passes.first_moment`)."""
         c = fluid.cells
         return (c.cell_sorted, c.cell_start, c.seg_count, c.seg_lo, c.seg_hi, c.seg_shift, fluid.kernel.kind,
-                fluid.h, fluid._inv_h, fluid._grad_norm, fluid.radius**2, self.vbins.cell_start, self.vbins.order,
-                self.vpos, self.vV, self.ebins.cell_start, self.ebins.order, self.ep0, self.ep1, self.ep2, self.enorm,
-                self.ecen, self.reach2, self.kappa, self.vis)
+                fluid._inv_h, fluid._grad_norm, fluid.radius**2, self.vbins.cell_start, self.vbins.order, self.vpos,
+                self.vV, *self.pairs.rows(), self.enorm, self.kappa, self.vis)
 
     def _density(self, p_force):
         """rho from the momentum-equation pressure (p + p_back), kept above the cavitation limit."""
@@ -269,10 +276,10 @@ class WallSystem:
 
     def rate_arguments(self):
         """The tuple `rates.fluid_rates` takes as `walls` (see `passes.wall_rates`), the `visibility` tuple last."""
+        p = self.pairs
         return (self.gamma, self.vbins.cell_start, self.vbins.order, self.vpos, self.vvel, self.vP, self.vV,
-                self.vmass, self.ebins.cell_start, self.ebins.order, self.ep0, self.ep1, self.ep2, self.enorm, self.evel,
-                self.erho, self.eP, self.mu2, self.d_min, self.h, self.shear, self.fluid_part, self.kappa,
-                self.vrho, self.ecen, self.reach2) + self.vis
+                self.vmass, p.start, p.end, self.ep0, p.elem, p.shift, self.enorm, self.evel, self.erho, self.eP,
+                self.mu2, self.d_min, p.integral, self.shear, self.fluid_part, self.kappa, self.vrho) + self.vis
 
     # --- forces ---------------------------------------------------------------------------------------
     def compute_forces(self, fluid, vel, rho):
@@ -286,10 +293,10 @@ class WallSystem:
         """
         cells = fluid.cells
         seg = (cells.seg_count, cells.seg_lo, cells.seg_hi, cells.seg_shift)
+        p = self.pairs
         element_reactions(fluid.pos, vel, rho, fluid.p_rho2, fluid.mass, self.gamma, self.fluid_part,
-                          cells.cell_start,
-                          self.ebins.cell_of, *seg, fluid.kernel.kind, fluid.h, self.ep0, self.ep1, self.ep2,
-                          self.enorm, self.ecen, self.reach2, self.evel, self.erho, self.eP, self.mu2, self.d_min,
+                          cells.cell_sorted, cells.seg_shift, p.e_first, p.e_pair, p.owner, p.shift, p.integral,
+                          p.deficit, self.ep0, self.enorm, self.evel, self.erho, self.eP, self.mu2, self.d_min,
                           self.shear, self.kappa, self.vis, self.eforce)
         vertex_reactions(fluid.pos, vel, rho, fluid.p_rho2, fluid.vol, fluid.mass, self.gamma, cells.cell_start,
                          self.vbins.cell_of, *seg, fluid.kernel.kind, fluid._inv_h, fluid._grad_norm,
