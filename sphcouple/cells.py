@@ -131,6 +131,9 @@ def _segments(dim, ncell, m, periodic, box, seg_count, seg_lo, seg_hi, seg_shift
                 seg_count[c] = n
 
 
+_SEGMENT_TABLES = ("seg_count", "seg_lo", "seg_hi", "seg_shift")
+
+
 class CellList:
     """Cell grid over a (partly periodic) domain, rebuilt every step by `update`.
 
@@ -175,14 +178,22 @@ class CellList:
 
     def state(self):
         """Copies of the grid and the binning arrays (origin, ncell, ... which grow with the particles in open
-        directions, and the segment tables): `set_state` of it bins and orders exactly as this list would."""
-        return array_state(self)
+        directions): `set_state` of it bins and orders exactly as this list would. The segment tables are left
+        out: they follow from the grid (`set_state` rebuilds them), and in 3-D they are by far the largest arrays
+        (a 3-D dam break's grid of 2e5 cells holds 400 MB of them)."""
+        return {k: v for k, v in array_state(self).items() if k not in _SEGMENT_TABLES}
 
     def set_state(self, state):
-        """Replace the grid and binning arrays by copies of a `state()` (their sizes may differ from this one's)."""
+        """Replace the grid and binning arrays by copies of a `state()` (their sizes may differ from this one's)
+        and rebuild the segment tables of that grid (a state that holds them, from an older checkpoint, gives
+        them instead)."""
         for k, v in state.items():
             setattr(self, k, v.copy())
-        self._grid_key = tuple(self.ncell) if "seg_count" in state else None
+        if all(k in state for k in _SEGMENT_TABLES):
+            self._grid_key = tuple(self.ncell)
+        else:
+            self._grid_key = None
+            self._build_segments()
 
     @property
     def ncells(self):
@@ -226,15 +237,20 @@ class CellList:
         _counting_sort(self.cell_of, ncells, self.cell_start, self.order)
         gather(self.cell_of, self.order, self.cell_sorted)
         if key != self._grid_key:
-            maxseg = 2 * (2 * self.m + 1) ** (self.dim - 1)
-            self.seg_count = np.zeros(ncells, dtype=np.int64)
-            self.seg_lo = np.zeros((ncells, maxseg), dtype=np.int64)
-            self.seg_hi = np.zeros((ncells, maxseg), dtype=np.int64)
-            self.seg_shift = np.zeros((ncells, maxseg, 3))
-            _segments(self.dim, self.ncell, self.m, self.periodic, self.box,
-                      self.seg_count, self.seg_lo, self.seg_hi, self.seg_shift)
-            self._grid_key = key
+            self._build_segments()
         return self.order
+
+    def _build_segments(self):
+        """The segment tables of the present grid (module docstring)."""
+        ncells = self.ncells
+        maxseg = 2 * (2 * self.m + 1) ** (self.dim - 1)
+        self.seg_count = np.zeros(ncells, dtype=np.int64)
+        self.seg_lo = np.zeros((ncells, maxseg), dtype=np.int64)
+        self.seg_hi = np.zeros((ncells, maxseg), dtype=np.int64)
+        self.seg_shift = np.zeros((ncells, maxseg, 3))
+        _segments(self.dim, self.ncell, self.m, self.periodic, self.box,
+                  self.seg_count, self.seg_lo, self.seg_hi, self.seg_shift)
+        self._grid_key = tuple(self.ncell)
 
 
 class PointBins:

@@ -142,3 +142,21 @@ def test_scheme_state_carries_over_windows(tmp_path, name, options):
     got += windows(restarted, 2, 2)
     _assert_same_tree(expected, got)
     _assert_same_tree(whole.log, restarted.log)
+
+
+def test_cell_state_leaves_out_the_segment_tables_and_rebuilds_them():
+    """A cell list's state holds the grid, not its segment tables (in 3-D the largest arrays by far); restoring it
+    into a fresh list rebuilds tables equal to the original's."""
+    from sphcouple.cells import CellList
+
+    rng = np.random.default_rng(3)
+    pos = np.zeros((200, 3))
+    pos[:, :3] = rng.uniform(0.0, 1.0, (200, 3))
+    cells = CellList(3, 0.2, (True, False, False), (0.0, 0.0, 0.0), (1.0, 1.0, 1.0))
+    cells.update(pos)
+    state = cells.state()
+    assert not {"seg_count", "seg_lo", "seg_hi", "seg_shift"} & set(state)
+    fresh = CellList(3, 0.2, (True, False, False), (0.0, 0.0, 0.0), (1.0, 1.0, 1.0))
+    fresh.set_state(state)
+    for name in ("seg_count", "seg_lo", "seg_hi", "seg_shift", "cell_start", "cell_sorted"):
+        assert np.array_equal(getattr(fresh, name), getattr(cells, name)), name
