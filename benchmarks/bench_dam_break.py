@@ -28,7 +28,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE.parent / "cases"))
 import pysph_peer  # noqa: E402
-from timing import median_step_seconds, run_worker  # noqa: E402
+from timing import median_step_seconds, run_worker, time_methods  # noqa: E402
 
 
 def worker(n_fluid, steps, repeats, diffusion=True):
@@ -40,16 +40,7 @@ def worker(n_fluid, steps, repeats, diffusion=True):
     scene, _, _ = dam_break.build(dx, **({} if diffusion else {"delta": 0.0}))
     sim = scene.build()
     walls = sim.fluid.walls
-    timers = {"prepare": 0.0, "forces": 0.0}
-    for name, attr in (("prepare", "prepare"), ("forces", "compute_forces")):
-        original = getattr(walls, attr)
-
-        def timed(*a, _f=original, _n=name, **k):
-            t0 = time.perf_counter()
-            out = _f(*a, **k)
-            timers[_n] += time.perf_counter() - t0
-            return out
-        setattr(walls, attr, timed)
+    timers = time_methods(walls, ("prepare", "compute_forces"))
     sec = median_step_seconds(sim, steps, repeats)
     per_step = {k: v / (1 + steps * repeats) for k, v in timers.items()}
     scene.walls = scene.packing = None  # packing relaxes next to walls: none without them

@@ -28,3 +28,18 @@ def run_worker(script, args, threads, **env):
     if res.returncode != 0:
         raise RuntimeError(f"benchmark worker failed:\n{res.stderr[-3000:]}")
     return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def time_methods(obj, names):
+    """Wrap the methods `names` of `obj` so that each adds its wall seconds to the returned dict {name: seconds}."""
+    timers = {name: 0.0 for name in names}
+    for name in names:
+        original = getattr(obj, name)
+
+        def timed(*a, _f=original, _n=name, **k):
+            t0 = time.perf_counter()
+            out = _f(*a, **k)
+            timers[_n] += time.perf_counter() - t0
+            return out
+        setattr(obj, name, timed)
+    return timers

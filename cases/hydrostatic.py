@@ -12,9 +12,10 @@ pressure_error_median, and pressure_profile_error (the same for the mean pressur
 dx in y: the pressure along the depth; y stands for the vertical coordinate, z in 3-D); umax_over_sqrt_gH (now), peak_speed_over_sqrt_gH and peak_speed_time (the
 largest speed after any step of the run, and when); bottom_force_ratio (sum of F_s on the bottom / (rho0 g H W))
 and bottom_force_over_weight (/ the particles' weight); side_force_ratio (mean of both side walls /
-(rho0 g H^2 B / 2), B = 1 in 2-D) and side_force_ratio_layer (/ (rho0 g H_f^2 / 2) with H_f = H - dx/2: the fluid particles
-fill [dx/2, H]; the vertex strip [0, dx/2] below them is weightless and its particles do not interact with each
-other, so no horizontal force crosses it and the side walls carry the traction of the layer alone);
+(rho0 g H^2 B / 2), B = 1 in 2-D) and side_force_ratio_layer (/ (rho0 g H_f^2 B_f / 2) with H_f = H - dx/2: the fluid
+particles fill [dx/2, H]; the vertex strip [0, dx/2] below them is weightless and its particles do not interact
+with each other, so no horizontal force crosses it and the side walls carry the traction of the layer alone; in
+3-D the same holds along the vertical edges, where the fluid fills [dx/2, B - dx/2]: B_f = B - dx);
 corner_element_ratio (the lowest side-wall elements' -F_s . n_s / (rho0 g (H - y_s) |s|), mean of both sides: where
 that strip's share is missing, docs/walls.md).
 """
@@ -80,6 +81,7 @@ def metrics(sim, geom):
     side = 0.5 * (-F[geom["groups"]["left"], 0].sum() + F[geom["groups"]["right"], 0].sum())
     corner = 0.5 * (-_lowest_x(sim, geom["groups"]["left"], H) + _lowest_x(sim, geom["groups"]["right"], H))
     weight = sim.fluid.mass.sum() * G
+    B_f = B - dx if dim == 3 else B  # the layer's breadth: in 3-D the fluid fills [dx/2, B - dx/2] along y
     sqrt_gH = math.sqrt(G * H)
     return {"particles_lost": lost, "pressure_error": float(np.abs(dev).max()),
             "pressure_error_median": float(np.median(np.abs(dev))),
@@ -89,7 +91,7 @@ def metrics(sim, geom):
             "bottom_force_ratio": float(bottom / (RHO0 * G * H * W * B)),
             "bottom_force_over_weight": float(bottom / weight),
             "side_force_ratio": float(side / (0.5 * RHO0 * G * H**2 * B)),
-            "side_force_ratio_layer": float(side / (0.5 * RHO0 * G * (H - 0.5 * dx) ** 2 * B)),
+            "side_force_ratio_layer": float(side / (0.5 * RHO0 * G * (H - 0.5 * dx) ** 2 * B_f)),
             "corner_element_ratio": float(corner)}
 
 

@@ -56,3 +56,24 @@ def test_height_gauge_reads_the_depth_at_rest():
     top = sim.fluid.pos[:, 2].max() + DX / 2
     h = HeightGauge({"g": (0.25, 0.15)}, 0.0, 0.5).sample(sim)["g_h"]
     assert abs(h - top) <= 0.1 * DX
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("breadth", [0.3, 1.0])
+def test_side_walls_carry_the_layer_between_the_vertical_edges(tmp_path, breadth):
+    """3-D tank, 10 rows, packed and settled, 0.02 s: each side wall carries rho g H_f^2 B_f / 2, the traction of
+    the particle layer, H_f = H - dx/2 and B_f = B - dx (the fluid fills [dx/2, B - dx/2] between the vertical
+    edges, as [dx/2, H] above the floor), within 3% at both breadths: the walls' faces behave as in 2-D (1.011 at
+    10 rows) and the edges lose the half-spacing strip, not more. Measured 2026-12-17: 1.0196 at B = 0.3 (6 dx),
+    1.0163 at B = 1.05 (21 dx); against the full breadth B the ratios were 0.850 and 0.968. 3 min on one core."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "cases"))
+    import hydrostatic
+
+    m = hydrostatic.main(["--dim", "3", "--dx", "0.05", "--breadth", str(breadth), "--t-end", "0.02", "--out",
+                          str(tmp_path), "--quiet"])["metrics"]
+    assert m["particles_lost"] == 0
+    assert abs(m["side_force_ratio_layer"] - 1) < 0.03
+    assert abs(m["bottom_force_over_weight"] - 1) < 0.01
