@@ -170,6 +170,7 @@ class CellList:
                 self.origin[d] = periodic_lower[d]
                 self.ncell[d] = n
                 self.inv_cs[d] = n / length
+        self.limit = None  # (lower, upper): the open directions grow no further (`limit_open_directions`)
         self.cell_start = np.zeros(1, dtype=np.int64)
         self.cell_of = np.zeros(0, dtype=np.int64)
         self.cell_sorted = np.zeros(0, dtype=np.int64)
@@ -200,8 +201,16 @@ class CellList:
         """Number of cells in the grid."""
         return int(np.prod(self.ncell))
 
+    def limit_open_directions(self, lower, upper):
+        """Let the grid grow in open directions only inside [lower, upper] (3 components each). Particles beyond
+        are binned in the border cells (`_bin` clamps): their pairs are still found (clamping keeps neighbouring
+        points in neighbouring cells), and a particle that left a walled domain and falls away does not grow
+        the grid (and its segment tables) without end."""
+        self.limit = (np.asarray(lower, dtype=float).copy(), np.asarray(upper, dtype=float).copy())
+
     def _fit_open_directions(self, pos, bounds):
-        """Grow (never shrink) the grid in open directions to cover the particles and `bounds`, one cell margin."""
+        """Grow (never shrink) the grid in open directions to cover the particles and `bounds`, one cell margin,
+        within `limit`."""
         for d in range(self.dim):
             if self.periodic[d] or pos.shape[0] == 0:
                 continue
@@ -210,6 +219,8 @@ class CellList:
                 lo, hi = min(lo, bounds[0][d]), max(hi, bounds[1][d])
             if not (math.isfinite(lo) and math.isfinite(hi)):
                 raise FloatingPointError("non-finite particle position: the run has blown up")
+            if self.limit is not None:
+                lo, hi = max(lo, self.limit[0][d]), min(hi, self.limit[1][d])
             if self.inv_cs[d] > 0.0:
                 top = self.origin[d] + self.ncell[d] * self.cell_size
                 if lo >= self.origin[d] and hi < top:

@@ -86,6 +86,11 @@ class FluidSystem:
         self.walls = walls
         if walls is not None:
             walls.attach(self)
+            lower, upper = walls.bounds()
+            margin = 4.0 * self.radius  # particles that leave the walls by more are binned at the grid's border
+            if n > 0:
+                lower, upper = np.minimum(lower, self.pos.min(axis=0)), np.maximum(upper, self.pos.max(axis=0))
+            self.cells.limit_open_directions(lower - margin, upper + margin)
         self.next_id = n
         self.pending_evaluation = False
         self.reset_mass_balance()
