@@ -3,7 +3,8 @@
     python cases/hydrostatic.py --dx 0.0125 --t-end 20 --out runs/hydrostatic
     python cases/hydrostatic.py --dim 3 --dx 0.025 --t-end 10 --out runs/hydrostatic_3d
 
-Tank W = 2H wide (3-D: and --breadth B deep, default H/2; the vertical is z), water depth H = (n + 1/2) dx with n = round(H0/dx - 1/2) rows, the first row at dx from the
+Tank W = 2H wide (3-D: and --breadth B deep, default H/2, the vertical is z; --periodic-y: periodic along y
+instead of walled, no vertical edges), water depth H = (n + 1/2) dx with n = round(H0/dx - 1/2) rows, the first row at dx from the
 walls (vertex-aligned lattice); rho0 = 1000, g = 9.81, nu = 1e-6, delta-SPH 0.1, c0 = 10 sqrt(gH). The packed
 state is settled (`Simulation.settle`, --settle s of damped pseudo-time, default 1) before t = 0.
 summary.json metrics (at t_end unless said): particles_lost (outside the tank); pressure_error (largest
@@ -28,6 +29,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _water_column import G, RHO0, aligned, water_scene  # noqa: E402
+from sphcouple import Box  # noqa: E402
 from sphcouple.probes import Energies, MaxSpeed, WallForces  # noqa: E402
 from sphcouple.runner import (case_arguments, check_resolution, command_line, positive, run_case,  # noqa: E402
                               run_options)
@@ -35,15 +37,25 @@ from sphcouple.walls.geometry2d import WallGeometry  # noqa: E402
 from sphcouple.walls.surface import SurfaceGeometry  # noqa: E402
 
 
-def build(dx=0.025, depth=0.5, width=None, outline=None, dim=2, breadth=None, **options):
+def build(dx=0.025, depth=0.5, width=None, outline=None, dim=2, breadth=None, periodic_y=False, **options):
     """The tank scene and its geometry dict (H, W, B, element groups); `width` is W (default 2H); in 3-D
-    (`dim` 3) `breadth` is B (y, default H/2, aligned with dx like the depth); `outline` (2-D), a function
-    (W, height) -> the open tank's polyline points (left wall down, floor, right wall up; each edge one element),
-    replaces the tank split into elements of about dx; options go to `water_scene`."""
+    (`dim` 3) `breadth` is B (y, default H/2, aligned with dx like the depth), and `periodic_y` replaces the walls
+    y = 0, B by a periodic direction (a tank without vertical edges); `outline` (2-D), a function (W, height) ->
+    the open tank's polyline points (left wall down, floor, right wall up; each edge one element), replaces the
+    tank split into elements of about dx; options go to `water_scene`."""
     rows, H = aligned(depth, dx)
     W = 2.0 * H if width is None else width
     B = 1.0
-    if dim == 3:
+    if dim == 3 and periodic_y:
+        B = aligned(0.5 * H if breadth is None else breadth, dx)[1] + 0.5 * dx
+        ex, ey, ez = np.eye(3)
+        geo = (SurfaceGeometry().add_rectangle((0.0, 0.0, 0.0), W * ex, B * ey, dx)
+               .add_rectangle((0.0, 0.0, 0.0), B * ey, 1.5 * H * ez, dx)
+               .add_rectangle((W, 0.0, 0.0), 1.5 * H * ez, B * ey, dx).identify_periodic(1, 0.0, B).finish())
+        block = (W - 0.5 * dx, B)
+        options.update(lower=(0.5 * dx, 0.0, 0.5 * dx), periodic=Box((-H, 0.0, -H), (W + H, B, 2.5 * H)),
+                       periodic_axes=(1,))
+    elif dim == 3:
         B = aligned(0.5 * H if breadth is None else breadth, dx)[1] + 0.5 * dx
         geo = SurfaceGeometry().add_open_tank((0.0, 0.0, 0.0), (W, B, 1.5 * H), dx).finish()
         block = (W - 0.5 * dx, B - 0.5 * dx)
@@ -58,7 +70,7 @@ def build(dx=0.025, depth=0.5, width=None, outline=None, dim=2, breadth=None, **
               "right": np.abs(c[:, 0] - W) < 1e-9 * W}
     scene = water_scene(geo, dx, block, H, [MaxSpeed(), Energies(), WallForces(groups)],
                         u_max=math.sqrt(G * H), **options)
-    return scene, {"H": H, "W": W, "B": B, "rows": rows, "groups": groups}
+    return scene, {"H": H, "W": W, "B": B, "rows": rows, "groups": groups, "periodic_y": bool(dim == 3 and periodic_y)}
 
 
 def metrics(sim, geom):
@@ -81,7 +93,7 @@ def metrics(sim, geom):
     side = 0.5 * (-F[geom["groups"]["left"], 0].sum() + F[geom["groups"]["right"], 0].sum())
     corner = 0.5 * (-_lowest_x(sim, geom["groups"]["left"], H) + _lowest_x(sim, geom["groups"]["right"], H))
     weight = sim.fluid.mass.sum() * G
-    B_f = B - dx if dim == 3 else B  # the layer's breadth: in 3-D the fluid fills [dx/2, B - dx/2] along y
+    B_f = B - dx if dim == 3 and not geom["periodic_y"] else B  # the layer's breadth: [dx/2, B - dx/2] in 3-D
     sqrt_gH = math.sqrt(G * H)
     return {"particles_lost": lost, "pressure_error": float(np.abs(dev).max()),
             "pressure_error_median": float(np.median(np.abs(dev))),
@@ -114,6 +126,9 @@ def main(argv=None):
     parser.add_argument("--depth", type=positive, default=0.5, help="target water depth H0, m")
     parser.add_argument("--dim", type=int, choices=(2, 3), default=2, help="2-D or 3-D tank")
     parser.add_argument("--breadth", type=positive, default=None, help="3-D: tank breadth B (y), m (default H/2)")
+    parser.add_argument("--periodic-y", action="store_true",
+                        help="3-D: no walls at y = 0, B but a periodic direction (a tank without vertical edges; "
+                             "B must hold 2.5 kernel supports)")
     parser.add_argument("--settle", type=float, default=1.0,
                         help="damped relaxation before t = 0, s of pseudo-time (velocities damped with a time of "
                              "SETTLE/25; 0: none): the free-surface band, which packing leaves in place, adjusts "
@@ -126,13 +141,15 @@ def main(argv=None):
     if a.dim == 3:
         check_resolution(parser, "--dx", a.dx, length=a.breadth or 0.5 * a.depth, minimum=4,
                          what="the tank breadth")
-    scene, geom = build(dx=a.dx, depth=a.depth, dim=a.dim, breadth=a.breadth)
+    if a.periodic_y and a.dim != 3:
+        parser.error("--periodic-y is for a 3-D tank (--dim 3)")
+    scene, geom = build(dx=a.dx, depth=a.depth, dim=a.dim, breadth=a.breadth, periodic_y=a.periodic_y)
     sim = scene.build()
     if a.settle > 0 and a.restart is None:
         sim.settle(a.settle, a.settle / 25)
     params = dict(scene.describe(), H=geom["H"], W=geom["W"], rows=geom["rows"], g=G, settle=a.settle)
     if a.dim == 3:
-        params["B"] = geom["B"]
+        params.update(B=geom["B"], periodic_y=geom["periodic_y"])
     summary = run_case(sim, **run_options(a), case="hydrostatic", parameters=params,
                        probe_every=a.probe_every or a.t_end / 100, snapshot_every=a.snapshot_every or a.t_end / 10,
                        metrics=lambda s: metrics(s, geom))

@@ -9,6 +9,9 @@ makes the scheme stable up to omega dt = 2 on every acoustic mode and symplectic
     a^{n+1}   = a(r^{n+1}, rho^{n+1}, v^{n+1/2} + dt/2 a^n)                 (velocity only in the viscous term)
     v^{n+1}   = v^{n+1/2} + dt/2 a^{n+1}
 
+With walls whose `min_distance` is set (off by default), a particle that would come that close to a wall element
+during the drift loses its normal velocity relative to it first (`walls.keep_out`).
+
 The mid-step density evaluation reuses the cell list of r^n (cells carry a skin, and dt keeps the relative
 motion within it). An earlier one-evaluation variant that kicked rho and v together grew acoustic modes by
 |lambda| = 1 + O((omega dt)^4) per step (1.027 at omega dt = 0.5); `tests/test_integrator.py` checks both the
@@ -93,6 +96,8 @@ class KickDriftKick:
             walls.move_to(t + half)
         fluid.compute_density_rate(fluid.pos_mid, fluid.vel, fluid.rho)
         advance(fluid.rho, fluid.rho, fluid.drho, dt)
+        if walls is not None:
+            walls.keep_out(fluid, dt)
         drift(fluid.pos, fluid.vel, dt, fluid.periodic, fluid.box_lower, fluid.box_length)
         if walls is not None:
             walls.move_to(t + dt)

@@ -235,5 +235,6 @@ class Simulation:
         out = {"fluid_particles": self.fluid.n}
         if self.fluid.walls is not None:
             out.update(boundary_elements=self.fluid.walls.geometry.n_elements,
-                       vertex_particles=self.fluid.walls.geometry.n_vertices)
+                       vertex_particles=self.fluid.walls.geometry.n_vertices,
+                       wall_stops=int(self.fluid.walls.stops[0]))
         return out

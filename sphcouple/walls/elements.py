@@ -48,3 +48,33 @@ def element_integral_and_deficit(kind, h, xa, ya, za, ep0, ep1, ep2, enorm, s):
     return triangle_integral_and_deficit(kind, h, xa, ya, za, ep0[s, 0], ep0[s, 1], ep0[s, 2], ep1[s, 0], ep1[s, 1],
                                          ep1[s, 2], ep2[s, 0], ep2[s, 1], ep2[s, 2], enorm[s, 0], enorm[s, 1],
                                          enorm[s, 2])
+
+
+FOOT_TOL = 1e-9  # relative: a foot point this close outside an element's edge counts as on it
+
+
+@njit(cache=True, inline="always")
+def foot_on_element(xa, ya, za, ep0, ep1, ep2, enorm, s):
+    """Whether the perpendicular from r_a to element s's line or plane meets the element (its ends, or edges,
+    included to FOOT_TOL)."""
+    rx = xa - ep0[s, 0]
+    ry = ya - ep0[s, 1]
+    rz = za - ep0[s, 2]
+    ux = ep1[s, 0] - ep0[s, 0]
+    uy = ep1[s, 1] - ep0[s, 1]
+    uz = ep1[s, 2] - ep0[s, 2]
+    if ep2.shape[0] == 0:
+        t = (rx * ux + ry * uy) / (ux * ux + uy * uy)
+        return -FOOT_TOL <= t <= 1.0 + FOOT_TOL
+    vx = ep2[s, 0] - ep0[s, 0]
+    vy = ep2[s, 1] - ep0[s, 1]
+    vz = ep2[s, 2] - ep0[s, 2]
+    uu = ux * ux + uy * uy + uz * uz
+    uv = ux * vx + uy * vy + uz * vz
+    vv = vx * vx + vy * vy + vz * vz
+    ru = rx * ux + ry * uy + rz * uz
+    rv = rx * vx + ry * vy + rz * vz
+    det = uu * vv - uv * uv
+    b1 = (ru * vv - rv * uv) / det  # the foot = r_0 + b1 (r_1 - r_0) + b2 (r_2 - r_0)
+    b2 = (rv * uu - ru * uv) / det
+    return b1 >= -FOOT_TOL and b2 >= -FOOT_TOL and b1 + b2 <= 1.0 + FOOT_TOL

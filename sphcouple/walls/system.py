@@ -6,6 +6,7 @@ import numpy as np
 from ..capacity import resize_rows
 from ..cells import PointBins
 from . import gamma2d, gamma3d
+from .keep_out import keep_out
 from .pair_table import ElementPairs
 from .passes import (element_reactions, first_pair_through_walls, fluid_gamma, packing_residual,
                      shear_moment_factors, vertex_pressure, vertex_reactions)
@@ -25,11 +26,18 @@ class WallSystem:
     motion : None (fixed), or a function t -> (positions (K, d), velocities (K, d)[, element velocities (M, d)])
         of the vertex particles (`walls.motion.SlidingWalls` for walls sliding at different speeds);
         `set_vertex_state` sets them from outside instead (the mesh coupling).
+    min_distance : in dx, the distance off an element below which a particle stops approaching it (`keep_out`:
+        a last resort of impermeability, with the impulse on the element); 0, the default, switches it off (it
+        does not yet stop the 3-D dam break's leak, docs/walls.md).
     """
 
-    def __init__(self, geometry, slip="no-slip", motion=None):
+    def __init__(self, geometry, slip="no-slip", motion=None, min_distance=0.0):
         if slip not in ("no-slip", "free-slip"):
             raise ValueError(f"slip must be 'no-slip' or 'free-slip', got {slip!r}")
+        if not (isinstance(min_distance, (int, float)) and 0.0 <= min_distance < 0.5):
+            raise ValueError(f"min_distance must be a number of dx in [0, 0.5) (a particle at rest sits dx/2 off a "
+                             f"wall; 0 switches the rule off), got {min_distance!r}")
+        self.min_distance = float(min_distance)
         if not hasattr(geometry, "vertices"):
             geometry.finish()
         self.geometry = geometry
@@ -61,6 +69,8 @@ class WallSystem:
         self.erho = np.zeros(m)
         self.eP = np.zeros(m)
         self.force = np.zeros((m, 3))
+        self.impulse = np.zeros((m, 3))  # this step's reactions to `keep_out`, part of `force`
+        self.stops = np.zeros(1, dtype=np.int64)  # `keep_out` stops since the start
         self.vforce = np.zeros((k, 3))
         self.eforce = np.zeros((m, 3))
         counts = np.bincount(geometry.elements.ravel(), minlength=k)
@@ -304,10 +314,24 @@ class WallSystem:
                          self.vis, self.vforce)
         share = self.vforce * self.vshare[:, None]
         np.add(self.eforce, share[self.e0], out=self.force)
+        self.force += self.impulse
         self.force += share[self.e1]
         if self.dim == 3:
             self.force += share[self.e2]
         return self.force
+
+    def keep_out(self, fluid, dt):
+        """Stop the particles that would come closer than min_distance dx to an element within dt (`keep_out`),
+        with the pairs of the last `prepare` (within the cell skin of the present positions); their elements'
+        reactions go into this step's `impulse`. Returns the number of stops."""
+        if self.min_distance == 0.0:
+            return 0
+        p = self.pairs
+        stops = keep_out(fluid.pos, fluid.vel, fluid.mass, dt, self.min_distance * fluid.dx,
+                         fluid.cells.cell_sorted, fluid.cells.seg_shift, p.start, p.end, p.elem, p.shift, self.ep0,
+                         self.ep1, self.ep2, self.enorm, self.evel, self.impulse)
+        self.stops[0] += stops
+        return stops
 
     def first_pair_through_walls(self, fluid):
         """(a, b) indices of the first two fluid particles within 2h of each other that a wall separates (after

@@ -1,0 +1,69 @@
+"""`walls.keep_out`: a particle about to come within min_distance of a wall loses its normal velocity relative to
+it, the element takes the impulse, and nothing else changes."""
+import numpy as np
+import pytest
+
+from sphcouple import Box, Gravity, Scene, SurfaceGeometry, WallGeometry, WallSystem
+
+DX = 0.05
+
+
+def _scene(dim, min_distance=0.25):
+    if dim == 3:
+        geo = SurfaceGeometry().add_open_tank((0, 0, 0), (0.5, 0.3, 0.5), DX).finish()
+        upper = (0.5 - DX / 2, 0.3 - DX / 2, 0.3)
+    else:
+        geo = WallGeometry().add_open_tank((0, 0), (0.5, 0.5), DX).finish()
+        upper = (0.5 - DX / 2, 0.3)
+    scene = Scene(dim, DX, rho0=1000.0, u_max=2.0, gravity=Gravity((0, 0, -9.81)[-dim:]),
+                  walls=WallSystem(geo, min_distance=min_distance), packing=None)
+    scene.add_fluid(Box((DX / 2,) * dim, upper), lattice="square")
+    return scene.build()
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_a_particle_about_to_reach_the_floor_stops_and_the_floor_takes_the_impulse(dim):
+    sim = _scene(dim)
+    f, w = sim.fluid, sim.fluid.walls
+    up = dim - 1
+    a = int(np.argmin(f.pos[:, up] + 1e-3 * np.abs(f.pos[:, 0] - 0.25)))  # a first-row particle mid-tank
+    f.pos[a, up] = 0.2 * DX
+    f.vel[:] = 0.0
+    f.vel[a, 0], f.vel[a, up] = 0.3, -1.0
+    f.sort()
+    w.prepare(f, f.pos, f.rho, pressures=False)
+    a = int(np.flatnonzero(f.vel[:, up] < 0)[0])
+    before = f.vel.copy()
+    dt = 1e-4
+    assert w.keep_out(f, dt) >= 1
+    assert f.vel[a, up] == pytest.approx(0.0, abs=1e-15)
+    assert f.vel[a, 0] == pytest.approx(0.3, rel=1e-15)
+    others = np.arange(f.n) != a
+    assert np.array_equal(f.vel[others], before[others])
+    impulse = w.impulse.sum(axis=0)
+    assert impulse[up] == pytest.approx(-f.mass[a] * 1.0 / dt, rel=1e-12)
+    assert np.abs(impulse[:up]).max() <= 1e-12 * abs(impulse[up])
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_particles_at_rest_moving_away_or_far_are_left_alone(dim):
+    sim = _scene(dim)
+    f, w = sim.fluid, sim.fluid.walls
+    up = dim - 1
+    rng = np.random.default_rng(1)
+    f.vel[:, :dim] = rng.uniform(-0.5, 0.5, (f.n, dim))
+    f.vel[f.pos[:, up] < DX, up] = 0.2  # the first row moves away from the floor
+    before = f.vel.copy()
+    f.sort()
+    w.prepare(f, f.pos, f.rho, pressures=False)
+    before = f.vel.copy()
+    assert w.keep_out(f, 1e-4) == 0  # the lattice sits dx/2 off the walls, and the first row moves up
+    assert np.array_equal(f.vel, before)
+    assert not w.impulse.any()
+
+
+def test_off_by_default_and_bad_values_are_refused():
+    geo = SurfaceGeometry().add_open_tank((0, 0, 0), (0.5, 0.3, 0.5), DX)
+    assert WallSystem(geo).min_distance == 0.0
+    with pytest.raises(ValueError, match="min_distance"):
+        WallSystem(geo, min_distance=0.6)
