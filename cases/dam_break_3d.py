@@ -9,10 +9,14 @@ c0 = 10 sqrt(2 g H). The box stands on the floor: the floor is four rectangles r
 five faces (no bottom), so no wall lies inside it; it must be at least 2h thick (`walls.thickness`). The water
 is a cubic lattice at dx from the walls (the column is (n + 1/2) dx high and its width across the tank is that
 of the lattice; its length along x is (m + 1/2) dx, m columns from the upstream wall), packed against the walls.
+A particle about to come within dx/4 of a wall stops approaching it (`WallSystem(min_distance=0.25)`,
+`walls.keep_out`): without it, at dx = 1/18, the thin sheet running along a side wall past the box leaked
+through that wall from t = 0.72 s (docs/walls.md).
 Probes: `H1_h` ... `H4_h` (water heights at the experiment's gauges, `HeightGauge`: where the kernel support
 falls through 1/2 along the vertical), `P1_p` ... `P8_p` (pressure at the experiment's sensors on the box:
 P1-P4 on its upstream face, P5-P8 on its top, 0.176 m from one side; the element pressure there).
-summary.json metrics: `particles_lost` (outside the tank), for each gauge and sensor the RMS error against the
+summary.json metrics: `particles_lost` (outside the tank, over its open top included), `wall_stops` (how
+many times `keep_out` stopped a particle), for each gauge and sensor the RMS error against the
 measurement over the run (`H1_rms_error` in m, `P1_rms_error` in Pa; the measurement interpolated at the probe
 times), and the first impact's peak on P1 (`P1_peak`, `P1_peak_time`) beside the measured one (`P1_peak_exp`,
 `P1_peak_time_exp`).
@@ -63,6 +67,9 @@ def walls(dx):
     return geo.finish()
 
 
+MIN_DISTANCE = 0.25  # in dx: `walls.keep_out` (module docstring)
+
+
 def build(dx=1.0 / 18, packing="default"):
     """The scene and the column's effective height."""
     rows, H = aligned(COLUMN_HEIGHT, dx)
@@ -70,7 +77,8 @@ def build(dx=1.0 / 18, packing="default"):
     box_elements = np.array([n == "box" for n in geo.names])[geo.wall_id]
     scene = Scene(3, dx, rho0=RHO0, u_max=math.sqrt(2 * G * H), gravity=Gravity((0.0, 0.0, -G)),
                   viscosity=LaminarViscosity(1e-6), density_diffusion=DensityDiffusion(0.1),
-                  walls=WallSystem(geo), packing=Packing() if packing == "default" else packing,
+                  walls=WallSystem(geo, min_distance=MIN_DISTANCE),
+                  packing=Packing() if packing == "default" else packing,
                   probes=[MaxSpeed(), Energies(), HeightGauge(GAUGES, 0.0, TANK[2]), PointProbe(SENSORS)])
     length = aligned(TANK[0] - GATE, dx)[1]  # columns at dx .. from the upstream wall
     scene.add_fluid(Box((TANK[0] - length, 0.5 * dx, 0.5 * dx), (TANK[0] - 0.5 * dx, TANK[1] - 0.5 * dx, H)),
@@ -90,7 +98,7 @@ def metrics(sim):
     """Particles lost; RMS error of every gauge and sensor against the measurement; P1's first peak."""
     x = sim.positions
     lost = int(np.count_nonzero(np.any((x < 0) | (x > np.array(TANK)), axis=1)))
-    out = {"particles_lost": lost}
+    out = {"particles_lost": lost, "wall_stops": int(sim.fluid.walls.stops[0])}
     hist = {k: np.asarray(v) for k, v in sim.probe_history.items()}
     t = hist["t"]
     ref = measured()

@@ -67,3 +67,24 @@ def test_off_by_default_and_bad_values_are_refused():
     assert WallSystem(geo).min_distance == 0.0
     with pytest.raises(ValueError, match="min_distance"):
         WallSystem(geo, min_distance=0.6)
+
+
+@pytest.mark.slow
+def test_dam_break_3d_keeps_its_water_through_the_first_impacts():
+    """The 3-D dam break at its default dx = 1/18 (cases/dam_break_3d.py, min_distance dx/4) to t = 0.85 s, past the
+    impact on the box and the sheets along the side walls: every particle is still inside the tank, and the rule
+    acted (without it one left through the side wall y = 0 at t = 0.72 s; docs/walls.md). About 5 min on two
+    threads, with packing."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "cases"))
+    import dam_break_3d
+
+    scene, _ = dam_break_3d.build()
+    sim = scene.build()
+    while sim.t < 0.85:
+        sim.step()
+    x = sim.positions
+    assert not np.any((x < 0) | (x > np.array(dam_break_3d.TANK)))
+    assert sim.fluid.walls.stops[0] > 0

@@ -12,8 +12,9 @@ of it and u = (v_a - v_s) . n_s < 0 the approach speed:
 
 and the element takes F_s += m_a u n_s / dt, the reaction to the fluid's momentum change m_a (-u n_s), so
 sum_s F_s still equals minus what the walls do to the fluid. d_min = `WallSystem.min_distance` dx (0, off, by
-default; a particle at rest next to a wall sits dx/2 off it). Measured on the 3-D dam break with d_min = dx/4
-(docs/walls.md): it stops thousands of approaches but does not keep every particle in.
+default; a particle at rest next to a wall sits dx/2 off it). The 3-D dam break at dx = 1/18 with d_min = dx/4
+(its case sets it): no particle through a wall to t = 2.5 s, 17,821 stops; without it one left through a side
+wall at t = 0.72 s (docs/walls.md).
 """
 from numba import njit
 

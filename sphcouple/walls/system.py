@@ -27,8 +27,8 @@ class WallSystem:
         of the vertex particles (`walls.motion.SlidingWalls` for walls sliding at different speeds);
         `set_vertex_state` sets them from outside instead (the mesh coupling).
     min_distance : in dx, the distance off an element below which a particle stops approaching it (`keep_out`:
-        a last resort of impermeability, with the impulse on the element); 0, the default, switches it off (it
-        does not yet stop the 3-D dam break's leak, docs/walls.md).
+        a last resort of impermeability, with the impulse on the element); 0, the default, switches it off
+        (`cases/dam_break_3d.py` sets 0.25: docs/walls.md).
     """
 
     def __init__(self, geometry, slip="no-slip", motion=None, min_distance=0.0):
