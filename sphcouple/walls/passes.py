@@ -184,17 +184,27 @@ def first_moment(a, c, pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift,
             mx += F * rx
             my += F * ry
             mz += F * rz
+    gx, gy, gz = add_grad_gamma(a, c, pos, seg_shift, p_start, p_end, p_elem, p_shift, p_integral, enorm, kappa,
+                                flagged, vis, gx, gy, gz)
+    return mx, my, mz, gx, gy, gz
+
+
+@njit(cache=True, inline="always")
+def add_grad_gamma(a, c, pos, seg_shift, p_start, p_end, p_elem, p_shift, p_integral, enorm, scale, flagged, vis,
+                   gx, gy, gz):
+    """(gx, gy, gz) + scale grad gamma_a, grad gamma_a = sum_s I_as n_s over a's pairs (`pair_table`) but those
+    a wall hides from a (`visibility`, only when a is flagged); scale = -1 subtracts it."""
     for p in range(p_start[a], p_end[a]):
         s = p_elem[p]
         if flagged:
             xa, ya, za = shifted(pos, a, seg_shift, c, p_shift[p], -1.0)
             if element_hidden(vis, a, pos[a, 0], pos[a, 1], xa, ya, s):
                 continue
-        I = kappa * p_integral[p]
+        I = scale * p_integral[p]
         gx += I * enorm[s, 0]
         gy += I * enorm[s, 1]
         gz += I * enorm[s, 2]
-    return mx, my, mz, gx, gy, gz
+    return gx, gy, gz
 
 
 @njit(cache=True, parallel=True)

@@ -29,7 +29,8 @@ from numba import njit
 from ..cells import segment_range, shifted
 from ..kernels import kernel_dfdq_over_q, kernel_f
 from ..pairs import pair_vector
-from .visibility import element_hidden, hidden
+from .passes import add_grad_gamma
+from .visibility import hidden
 
 
 @njit(cache=True, inline="always")
@@ -58,14 +59,6 @@ def wall_shift_sums(a, c, pos, seg_count, seg_lo, seg_hi, seg_shift, kind, inv_h
             mx += F * rx
             my += F * ry
             mz += F * rz
-    for p in range(p_start[a], p_end[a]):
-        s = p_elem[p]
-        if flagged:
-            xa, ya, za = shifted(pos, a, seg_shift, c, p_shift[p], -1.0)
-            if element_hidden(walls[11:], a, pos[a, 0], pos[a, 1], xa, ya, s):
-                continue
-        I = p_integral[p]
-        mx -= I * enorm[s, 0]
-        my -= I * enorm[s, 1]
-        mz -= I * enorm[s, 2]
+    mx, my, mz = add_grad_gamma(a, c, pos, seg_shift, p_start, p_end, p_elem, p_shift, p_integral, enorm, -1.0,
+                                flagged, walls[11:], mx, my, mz)
     return S, mx, my, mz
