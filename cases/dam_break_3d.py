@@ -15,11 +15,14 @@ through that wall from t = 0.72 s (docs/walls.md).
 Probes: `H1_h` ... `H4_h` (water heights at the experiment's gauges, `HeightGauge`: where the kernel support
 falls through 1/2 along the vertical), `P1_p` ... `P8_p` (pressure at the experiment's sensors on the box:
 P1-P4 on its upstream face, P5-P8 on its top, 0.176 m from one side; the element pressure there).
-summary.json metrics: `particles_lost` (outside the tank, over its open top included), `wall_stops` (how
-many times `keep_out` stopped a particle), for each gauge and sensor the RMS error against the
-measurement over the run (`H1_rms_error` in m, `P1_rms_error` in Pa; the measurement interpolated at the probe
-times), and the first impact's peak on P1 (`P1_peak`, `P1_peak_time`) beside the measured one (`P1_peak_exp`,
-`P1_peak_time_exp`).
+The scene's domain is the tank's footprint with no ceiling (`Scene(domain=...)`): a particle that leaves it is
+removed (it would fall without end, and its speed would set the time step), and where it left tells how.
+summary.json metrics: `particles_lost` (through a wall: removed below the tank's top, or inside the box),
+`particles_over_top` (removed above the tank's top: splash that left the open tank, as water can leave the
+experiment's), `wall_stops` (how many times `keep_out` stopped a particle), for each gauge and sensor the RMS
+error against the measurement over the run (`H1_rms_error` in m, `P1_rms_error` in Pa; the measurement
+interpolated at the probe times), and the first impact's peak on P1 (`P1_peak`, `P1_peak_time`) beside the
+measured one (`P1_peak_exp`, `P1_peak_time_exp`).
 """
 import math
 import sys
@@ -79,7 +82,8 @@ def build(dx=1.0 / 18, packing="default"):
                   viscosity=LaminarViscosity(1e-6), density_diffusion=DensityDiffusion(0.1),
                   walls=WallSystem(geo, min_distance=MIN_DISTANCE),
                   packing=Packing() if packing == "default" else packing,
-                  probes=[MaxSpeed(), Energies(), HeightGauge(GAUGES, 0.0, TANK[2]), PointProbe(SENSORS)])
+                  probes=[MaxSpeed(), Energies(), HeightGauge(GAUGES, 0.0, TANK[2]), PointProbe(SENSORS)],
+                  domain=Box((0.0, 0.0, 0.0), (TANK[0], TANK[1], math.inf)))
     length = aligned(TANK[0] - GATE, dx)[1]  # columns at dx .. from the upstream wall
     scene.add_fluid(Box((TANK[0] - length, 0.5 * dx, 0.5 * dx), (TANK[0] - 0.5 * dx, TANK[1] - 0.5 * dx, H)),
                     pressure=lambda x: RHO0 * G * (H - x[:, 2]), lattice="square")
@@ -96,9 +100,11 @@ def measured():
 
 def metrics(sim):
     """Particles lost; RMS error of every gauge and sensor against the measurement; P1's first peak."""
-    x = sim.positions
-    lost = int(np.count_nonzero(np.any((x < 0) | (x > np.array(TANK)), axis=1)))
-    out = {"particles_lost": lost, "wall_stops": int(sim.fluid.walls.stops[0])}
+    _, _, gone = sim.domain.removed_at()
+    over_top = int(np.count_nonzero(gone[:, 2] > TANK[2]))
+    in_box = int(np.count_nonzero(Box(BOX_LOWER, BOX_UPPER).contains(sim.positions)))
+    out = {"particles_lost": gone.shape[0] - over_top + in_box, "particles_over_top": over_top,
+           "wall_stops": int(sim.fluid.walls.stops[0])}
     hist = {k: np.asarray(v) for k, v in sim.probe_history.items()}
     t = hist["t"]
     ref = measured()
@@ -163,7 +169,7 @@ def main(argv=None):
     if summary["status"] == "complete":
         m = summary["metrics"]
         heights = " ".join(f"{k} {100 * m[f'{k}_rms_error']:.1f} cm" for k in GAUGES if m[f"{k}_rms_error"] is not None)
-        print(f"dam_break_3d dx={a.dx:.4g}: lost={m['particles_lost']}, height RMS {heights}; P1 peak "
+        print(f"dam_break_3d dx={a.dx:.4g}: lost={m['particles_lost']}, over the top={m['particles_over_top']}, height RMS {heights}; P1 peak "
               f"{m.get('P1_peak', float('nan')) / 1e3:.2f} kPa at {m.get('P1_peak_time', float('nan')):.3f} s (exp "
               f"{m['P1_peak_exp'] / 1e3:.2f} at {m['P1_peak_time_exp']:.3f}), wall {summary['wall_seconds']:.0f} s "
               f"-> {a.out}")

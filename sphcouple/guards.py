@@ -84,5 +84,19 @@ def blow_up_reason(fluid):
     if not (math.isfinite(float(fluid.rho.sum())) and math.isfinite(fluid.v_max) and math.isfinite(fluid.a_max)):
         return "non-finite density or velocity"
     if fluid.v_max > fluid.eos.c0:
-        return f"speed {fluid.v_max:.3g} above the speed of sound c0 = {fluid.eos.c0:.3g} (Mach > 1)"
+        return (f"speed {fluid.v_max:.3g} above the speed of sound c0 = {fluid.eos.c0:.3g} (Mach > 1)"
+                + _escape_hint(fluid))
     return None
+
+
+def _escape_hint(fluid):
+    """A hint when the fastest particle is outside the walls' bounding box (it left an open tank and falls)."""
+    if fluid.walls is None or fluid.n == 0:
+        return ""
+    fastest = int(np.argmax(np.einsum("ij,ij->i", fluid.vel, fluid.vel)))
+    x = fluid.pos[fastest, : fluid.dim]
+    lower, upper = fluid.walls.bounds()
+    if np.all((x >= lower[: fluid.dim]) & (x <= upper[: fluid.dim])):
+        return ""
+    return (f"; the fastest particle is outside the walls, at {tuple(round(float(c), 4) for c in x)}: water that "
+            f"leaves an open tank falls without end; Scene(domain=Box(...)) removes what leaves the domain")

@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from .effects import EFFECTS
+from .domain import Domain
 from .eos import Tait
 from .fluid import FluidSystem
 from .geometry import Box
@@ -44,12 +45,15 @@ class Scene:
     coupling : an `interface.StructureCoupling` (a structure whose wetted boundary is part of the walls) or None.
     time_step : a `TimeStepControl` (default adaptive CFL 0.25).
     probes : probe objects (default: MaxSpeed, Energies).
+    domain : a `Box` (bounds may be +-inf): fluid particles that leave it are removed at the end of their step and
+        logged (`domain.Domain`; summary.json `particles_removed`), e.g. what goes over an open tank's top; it
+        must hold all the fluid at the start. None (default): no particle is ever removed.
     """
 
     def __init__(self, dim, dx, *, h_over_dx=1.3, kernel="wendland_c2", rho0=1000.0, c0=None, u_max=None,
                  gamma=7.0, p_back=0.0, periodic=None, periodic_axes=None, gravity=None, viscosity=None,
                  density_diffusion=None, shifting=None, walls=None, packing=None, coupling=None, time_step=None,
-                 probes=None, **unknown):
+                 probes=None, domain=None, **unknown):
         if unknown:
             raise TypeError(f"unknown scene option(s) {sorted(unknown)}: effects are {sorted(EFFECTS)}; see "
                             f"help(Scene) for the other options")
@@ -82,6 +86,7 @@ class Scene:
         else:
             self.periodic_flags = (False,) * dim
         self.periodic = periodic
+        self.domain = Domain(domain, dim) if domain is not None else None  # validated here, built afresh
         self.effects = {}
         for name, value in (("gravity", gravity), ("viscosity", viscosity),
                             ("density_diffusion", density_diffusion), ("shifting", shifting)):
@@ -195,6 +200,8 @@ class Scene:
             raise ValueError("the scene has no fluid: call add_fluid(region) first")
         pos, which, volume, vel, rho = self._particles()
         self._check_periodic_fit(pos)
+        if self.domain is not None:
+            self.domain.check_contains(pos)
         if len(np.unique(np.round(pos / (1e-6 * self.dx)), axis=0)) != len(pos):
             raise ValueError("fluid regions overlap: particles would sit on top of each other")
         if self.walls is not None:
@@ -212,7 +219,9 @@ class Scene:
             fluid.rho[:] = r
             fluid.mass[:] = r * volume[fluid.ids]
             fluid.normalise_to_lattice()
-        sim = Simulation(self, fluid, KickDriftKick(), self.time_step, self.probes, coupling=self.coupling)
+        domain = Domain(self.domain.box, self.dim) if self.domain is not None else None
+        sim = Simulation(self, fluid, KickDriftKick(), self.time_step, self.probes, coupling=self.coupling,
+                         domain=domain)
         if self.walls is not None:
             self.walls.fix_vertex_masses()
             self._check_inside_walls(fluid)
@@ -255,6 +264,8 @@ class Scene:
         return {"dim": self.dim, "dx": self.dx, "h_over_dx": self.h_over_dx, "kernel": self.kernel.name,
                 "rho0": self.eos.rho0, "c0": self.eos.c0, "gamma": self.eos.gamma, "p_back": self.eos.p_back,
                 "periodic": list(self.periodic_flags),
+                "domain": ([list(self.domain.box.lower), list(self.domain.box.upper)]
+                           if self.domain is not None else None),
                 "effects": {k: repr(v) for k, v in self.effects.items() if v is not None},
                 "packing": dict(self.packing.report or {}, options=repr(self.packing)) if self.packing else None,
                 "coupling": self.coupling.describe() if self.coupling is not None else None}

@@ -14,15 +14,17 @@ class Simulation:
 
     Built by `Scene.build()`. Attributes: `t` (time), `steps`, `last_dt`, `peak_speed` and `peak_speed_time` (the
     largest particle speed after any step so far, and when: spikes between probe samples are not missed),
-    `fluid` (the `FluidSystem`), `coupling` (an `interface.StructureCoupling` or None), `probe_history` (dict of
+    `fluid` (the `FluidSystem`), `coupling` (an `interface.StructureCoupling` or None), `domain` (a
+    `domain.Domain` or None: the particles that leave it are removed after their step), `probe_history` (dict of
     lists, one per probe column, with `t`), `wall_seconds` (time spent stepping), `stopped` (the last `run` ended
     early on a stop request), `events` (the `clock.Every` schedules of the run going on or last run: probes,
     snapshots, checkpoints), `resume` (their next times read from a checkpoint, used by the next `run`) and
     `built_counts` (`counts()` as built, before any particle was added or removed).
     """
 
-    def __init__(self, scene, fluid, integrator, time_control, probes=(), coupling=None):
+    def __init__(self, scene, fluid, integrator, time_control, probes=(), coupling=None, domain=None):
         self.scene = scene
+        self.domain = domain
         self.fluid = fluid
         self.integrator = integrator
         self.time_control = time_control
@@ -90,7 +92,8 @@ class Simulation:
     # --- stepping ------------------------------------------------------------------------------------
     def step(self, dt_max=math.inf):
         """Take one step of at most dt_max; returns the dt taken. Particles added or removed since the last step
-        are sorted and evaluated first (the integrator starts again from the changed state)."""
+        are sorted and evaluated first (the integrator starts again from the changed state); particles outside the
+        `domain` are removed after it."""
         if self.fluid.pending_evaluation:
             self.integrator.initialise(self.fluid)
         dt = min(self.time_control(self.fluid), dt_max)
@@ -100,6 +103,8 @@ class Simulation:
         self.last_dt = dt
         if self.fluid.v_max > self.peak_speed:
             self.peak_speed, self.peak_speed_time = self.fluid.v_max, self.t
+        if self.domain is not None:
+            self.domain.remove_outside(self.fluid, self.t)
         return dt
 
     def settle(self, duration, damping_time):
@@ -128,13 +133,16 @@ class Simulation:
     def save_state(self):
         """A deep copy of the clock and the fluid (with its walls): `restore_state` continues from it exactly."""
         return {"t": self.t, "steps": self.steps, "last_dt": self.last_dt,
-                "peak_speed": (self.peak_speed, self.peak_speed_time), "fluid": self.fluid.state()}
+                "peak_speed": (self.peak_speed, self.peak_speed_time), "fluid": self.fluid.state(),
+                "domain": self.domain.state() if self.domain is not None else None}
 
     def restore_state(self, state):
         """Put back a state made by `save_state` (the structure has its own, see `fem.Structure.state`)."""
         self.t, self.steps, self.last_dt = state["t"], state["steps"], state["last_dt"]
         self.peak_speed, self.peak_speed_time = state["peak_speed"]
         self.fluid.set_state(state["fluid"])
+        if self.domain is not None:
+            self.domain.set_state(state["domain"])
 
     def sample_probes(self):
         """Sample every probe (and the coupling's balance) now and append the row (with `t`) to `probe_history`;
@@ -232,7 +240,7 @@ class Simulation:
 
     def counts(self):
         """Particle counts for summary.json."""
-        out = {"fluid_particles": self.fluid.n}
+        out = {"fluid_particles": self.fluid.n, "particles_removed": self.domain.removed if self.domain else 0}
         if self.fluid.walls is not None:
             out.update(boundary_elements=self.fluid.walls.geometry.n_elements,
                        vertex_particles=self.fluid.walls.geometry.n_vertices,
