@@ -13,6 +13,7 @@ from sphcouple import Box, DensityDiffusion, LaminarViscosity, ParticleShifting,
 from sphcouple.interpolate import interpolate
 from sphcouple.walls.geometry2d import WallGeometry
 from sphcouple.walls.motion import SlidingWalls
+from sphcouple.walls.surface import SurfaceGeometry
 from sphcouple.walls.system import WallSystem
 
 DX = 0.05  # 20 x 20 particles
@@ -130,3 +131,27 @@ def test_lid_driven_cavity_re100():
     assert np.abs(u - GHIA_U).max() < 0.1 and np.abs(v - GHIA_V).max() < 0.1
     assert u[0] > 0.1 and u[3] < -0.1 and v[0] < -0.1 and v[4] > 0.1
     assert abs(p) < 3.0
+
+
+@pytest.mark.slow
+def test_lid_driven_cube_keeps_its_particles():
+    """The 3-D cavity: a unit cube of walls whose lid (z = 1) slides at U = (1, 0, 0) by `SlidingWalls` (its edge
+    vertices, shared with the fixed side walls, at the velocity that keeps both impermeable), Re 100, wall-aware
+    shifting, 800 particles (dx = 0.1): 0 particles outside at every 1,000 steps to 10,000 (t = 31), density
+    within 5% of rho0 (1.7% measured). About 24 minutes on one loaded thread (142 ms a step)."""
+    dx = 0.1
+    geo = SurfaceGeometry().add_box((0, 0, 0), (1, 1, 1), dx).finish()
+    lid = geo.centres[:, 2] > 1.0 - 1e-9
+    scene = Scene(3, dx, rho0=1.0, u_max=1.0, viscosity=LaminarViscosity(0.01),
+                  density_diffusion=DensityDiffusion(0.1), shifting=ParticleShifting(),
+                  walls=WallSystem(geo, motion=SlidingWalls(geo, [(lid, (1.0, 0.0, 0.0))])))
+    scene.add_fluid(Box((0.5 * dx,) * 3, (1 - 0.5 * dx,) * 3), lattice="hexagonal")
+    sim = scene.build()
+    outside = []
+    for step in range(1, 10001):
+        sim.step()
+        if step % 1000 == 0:
+            outside.append(int(np.count_nonzero(((sim.positions < 0.0) | (sim.positions > 1.0)).any(axis=1))))
+    print(f"outside every 1000 steps {outside}; max |rho - 1| {np.abs(sim.density - 1.0).max():.4f}")
+    assert max(outside) == 0
+    assert np.abs(sim.density - 1.0).max() < 0.05

@@ -11,18 +11,21 @@ import sphcouple.fluid as fluid_module
 from sphcouple import Box, DensityDiffusion, Gravity, LaminarViscosity, ParticleShifting, Scene
 from sphcouple.packing import Packing
 from sphcouple.walls.geometry2d import WallGeometry
+from sphcouple.walls.surface import SurfaceGeometry
 from sphcouple.walls.system import WallSystem
 
 DX = 0.05  # 20 x 20 particles in the unit box
+DX_3D = 0.1  # about 10 x 10 x 10 in the unit cube
 
 
-def _box(depth=1.0, velocity=None, pressure=None, **options):
-    """A closed unit box of walls holding water up to `depth` on a hexagonal lattice (rho0 = 1, c0 = 10);
-    velocity, pressure as in `Scene.add_fluid`, options go to `Scene`."""
-    geo = WallGeometry().add_box((0, 0), (1, 1), DX).finish()
-    scene = Scene(2, DX, rho0=1.0, c0=10.0, walls=WallSystem(geo), **options)
-    scene.add_fluid(Box((0.5 * DX, 0.5 * DX), (1 - 0.5 * DX, min(depth, 1 - 0.5 * DX))), lattice="hexagonal",
-                    velocity=velocity, pressure=pressure)
+def _box(depth=1.0, velocity=None, pressure=None, dim=2, **options):
+    """A closed unit box (square, or cube: dim 3) of walls holding water up to `depth` on a hexagonal lattice
+    (rho0 = 1, c0 = 10); velocity, pressure as in `Scene.add_fluid`, options go to `Scene`."""
+    dx = DX if dim == 2 else DX_3D
+    geo = (WallGeometry() if dim == 2 else SurfaceGeometry()).add_box((0,) * dim, (1,) * dim, dx).finish()
+    scene = Scene(dim, dx, rho0=1.0, c0=10.0, walls=WallSystem(geo), **options)
+    scene.add_fluid(Box((0.5 * dx,) * dim, (1 - 0.5 * dx,) * (dim - 1) + (min(depth, 1 - 0.5 * dx),)),
+                    lattice="hexagonal", velocity=velocity, pressure=pressure)
     return scene
 
 
@@ -77,14 +80,18 @@ def test_walled_scene_without_shifting_never_runs_it(monkeypatch):
 
 
 @pytest.mark.slow
-def test_sloshing_tank_keeps_its_particles():
-    """Half-filled closed box (hydrostatic at rest), g = 1, nu 1e-3, delta-SPH 0.1, the water thrown at the right
-    wall at 0.5 (Froude 0.7 on the depth): it runs up to the lid and back. With shifting on, 0 particles outside
-    after 10,000 steps (t = 15.5), and no density more than 3% off rho0 (a pressure pump at the walls would
-    compress the fluid). Wall-blind shifting: 6 outside by step 1000. About 30 s on one (shared) thread."""
-    scene = _box(depth=0.5, velocity=(0.5, 0.0), pressure=lambda x: 0.5 - x[:, 1], gravity=Gravity((0.0, -1.0)),
-                 viscosity=LaminarViscosity(1e-3), density_diffusion=DensityDiffusion(0.1),
-                 shifting=ParticleShifting())
+@pytest.mark.parametrize("dim", [2, 3])
+def test_sloshing_tank_keeps_its_particles(dim):
+    """Half-filled closed box (hydrostatic at rest), g = 1, nu 1e-3, delta-SPH 0.1, the water thrown at the
+    x = 1 wall at 0.5 (Froude 0.7 on the depth): it runs up to the lid and back. With shifting on, 0 particles
+    outside after 10,000 steps (2-D: t = 15.5, 180 particles; 3-D: t = 31.8, 320 particles, 9 across), and
+    no density more than 3% off rho0 (a pressure pump at the walls would compress the fluid; 0.5% measured in
+    3-D). Wall-blind shifting (2-D): 6 outside by step 1000. About 30 s (2-D) and 7 minutes (3-D, 42 ms a
+    step) on one shared thread."""
+    up = np.eye(dim)[-1]
+    scene = _box(depth=0.5, velocity=0.5 * np.eye(dim)[0], pressure=lambda x: 0.5 - x[:, -1], dim=dim,
+                 gravity=Gravity(tuple(-up)), viscosity=LaminarViscosity(1e-3),
+                 density_diffusion=DensityDiffusion(0.1), shifting=ParticleShifting())
     sim = scene.build()
     for _ in range(10000):
         sim.step()
