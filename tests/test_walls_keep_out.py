@@ -72,9 +72,9 @@ def test_off_by_default_and_bad_values_are_refused():
 @pytest.mark.slow
 def test_dam_break_3d_keeps_its_water_through_the_first_impacts():
     """The 3-D dam break at its default dx = 1/18 (cases/dam_break_3d.py, min_distance dx/4) to t = 0.85 s, past the
-    impact on the box and the sheets along the side walls: every particle is still inside the tank, and the rule
-    acted (without it one left through the side wall y = 0 at t = 0.72 s; docs/walls.md). About 5 min on two
-    threads, with packing."""
+    impact on the box and the sheets along the side walls: no particle has left the tank (the case's domain, its
+    footprint, removes and logs any that does) nor entered the box, and the rule acted (without it one left
+    through the side wall y = 0 at t = 0.72 s; docs/walls.md). About 5 min on two threads, with packing."""
     import sys
     from pathlib import Path
 
@@ -86,5 +86,6 @@ def test_dam_break_3d_keeps_its_water_through_the_first_impacts():
     while sim.t < 0.85:
         sim.step()
     x = sim.positions
-    assert not np.any((x < 0) | (x > np.array(dam_break_3d.TANK)))
+    assert sim.domain.removed == 0 and not np.any((x < 0) | (x > np.array(dam_break_3d.TANK)))
+    assert dam_break_3d.metrics(sim)["particles_lost"] == 0
     assert sim.fluid.walls.stops[0] > 0
