@@ -322,7 +322,9 @@ class _WindowSums:
     """Sums over a window's fluid steps: the impulse of the structure's elements (per element, trapezoidal as the
     kick-drift-kick integrator exchanges momentum), that of the other walls (total), and the work of the structure's
     elements, each step's impulse times the elements' path velocity at the step's middle (for the linear path
-    exactly impulse . (x1 - x0) / dt_c)."""
+    exactly impulse . (x1 - x0) / dt_c). The reactions to `walls.keep_out` (`WallSystem.impulse`, part of F_s in
+    the step they happen) are a jump of the fluid's momentum within that step: each counts once, dt times, in its
+    step, and the trapezoid takes F_s without them."""
 
     def __init__(self, sim, coupling):
         self.sim, self.coupling, walls = sim, coupling, sim.fluid.walls
@@ -334,16 +336,18 @@ class _WindowSums:
         self._last = self._now()
 
     def _now(self):
-        w = self.walls
-        return w.force[self.elements, :self.d], w.force[self.others_idx, :self.d].sum(axis=0)
+        """F_s less the keep_out reactions now: (the structure's elements' (K, d), the other walls' total (d,))."""
+        f = self.walls.force - self.walls.impulse
+        return f[self.elements, :self.d], f[self.others_idx, :self.d].sum(axis=0)
 
     def add(self, dt):
         """Add the step of length dt that has just been taken (it ends at sim.t)."""
         now = self._now()
         (f0, o0), (f1, o1) = self._last, now
-        step = 0.5 * dt * (f0 + f1)
+        jump = self.walls.impulse
+        step = 0.5 * dt * (f0 + f1) + dt * jump[self.elements, :self.d]
         self.impulse += step
-        self.others += 0.5 * dt * (o0 + o1)
+        self.others += 0.5 * dt * (o0 + o1) + dt * jump[self.others_idx, :self.d].sum(axis=0)
         self.work += float(np.sum(step * self.coupling.element_velocities(self.sim.t - 0.5 * dt)))
         self._last = now
 

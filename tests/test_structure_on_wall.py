@@ -56,3 +56,21 @@ def test_splice_round_a_closed_loop_and_the_geometry_it_makes():
     assert geo.n_elements == (2 + 4 + 2) + 3 * 4  # every edge split into elements of at most 0.25
     with pytest.raises(ValueError, match="a closed structure chain is a wall of its own"):
         WallGeometry().add_polyline(plate, 0.25, structures=[(chain, True)])
+
+
+def test_balance_holds_with_keep_out_acting():
+    """The same example with `WallSystem(..., min_distance=0.25)`: the rule stops particles at the walls (its
+    reactions are jumps of the fluid's momentum within a step, counted once in the window sums), and the fluid's
+    momentum still measures minus the structure's load."""
+    code = doc_block().replace("walls=WallSystem(tank)", "walls=WallSystem(tank, min_distance=0.25)")
+    assert "min_distance=0.25" in code
+    space = {"__name__": "docs_example"}
+    exec(compile(code, str(DOC), "exec"), space)
+    sim, link = space["sim"], space["link"]
+    sim.run(0.25, probe_every=link.window)
+    assert sim.fluid.walls.stops[0] > 0
+    h = {k: np.asarray(v) for k, v in sim.probe_history.items()}
+    scale = np.abs(h["fluid_force_x"]).max()
+    assert np.abs(h["mesh_load_x"] - h["fluid_force_x"]).max() < 1e-12 * scale
+    for d in "xy":
+        assert np.abs(h[f"fluid_force_{d}"] + h[f"wall_force_on_fluid_{d}"]).max() < 1e-9 * scale
