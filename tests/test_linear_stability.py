@@ -6,6 +6,8 @@
   tests/test_packing.py sees in time).
 - The tank at rest (slow): with delta-SPH and its vertex-particle terms no mode grows at 20 rows; without
   delta-SPH the wall pressure's feedback makes acoustic modes grow (docs/walls.md).
+- 3-D (slow, in time): the cubic and close-packed lattices at h/dx 1.3 rearrange under pressure; the cubic one
+  at h/dx 2 does not.
 """
 import math
 import sys
@@ -64,3 +66,46 @@ def test_tank_at_rest(delta, grows):
     lam = growth_rates(scene.build(), count=4)
     print(f"delta {delta}: largest growth rates {lam}")
     assert (lam[0].real > 0.1) == grows
+
+
+def _box_3d(lattice, h_over_dx, dx=0.025):
+    """A periodic 3-D box at uniform pressure P0 holding whole lattice cells and at least 2.5 kernel supports along
+    each axis (cubic: spacing dx; close-packed: `Box.lattice` 'hexagonal', a0 = 2^(1/6) dx, rows at a0 sqrt(3)/2,
+    layers at a0 sqrt(2/3), even counts), every particle moved by a random 1e-4 dx."""
+    need = 5.0 * 2.0 * h_over_dx * dx * 1.001
+    if lattice == "square":
+        L = (math.ceil(need / dx) * dx,) * 3
+    else:
+        a0 = 2.0 ** (1.0 / 6.0) * dx
+        spacings = (a0, a0 * math.sqrt(3.0) / 2.0, a0 * math.sqrt(2.0 / 3.0))
+        counts = [math.ceil(need / a) for a in spacings]
+        counts = [counts[0]] + [k + k % 2 for k in counts[1:]]
+        L = tuple(k * a for k, a in zip(counts, spacings))
+    scene = Scene(3, dx, h_over_dx=h_over_dx, rho0=1000.0, u_max=math.sqrt(P0 / 1000.0),
+                  periodic=Box((0, 0, 0), L))
+    scene.add_fluid(Box((0, 0, 0), L), pressure=lambda x: np.full(len(x), P0), lattice=lattice)
+    sim = scene.build()
+    sim.fluid.pos[:, :3] += 1e-4 * dx * np.random.default_rng(0).standard_normal((sim.fluid.n, 3))
+    sim.fluid.pending_evaluation = True
+    return sim
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("lattice, h_over_dx, grows", [("square", 1.3, True), ("hexagonal", 1.3, True),
+                                                       ("square", 2.0, False)])
+def test_3d_lattices_under_pressure(lattice, h_over_dx, grows):
+    """In 3-D (Wendland C2, no dissipation) both the cubic and the close-packed lattice rearrange under a uniform
+    pressure at h/dx 1.3: the largest speed that a 1e-4 dx jitter starts grows from t = 0.15 s to 0.6 s x19
+    close-packed (3.5e-4 to 6.8e-3 m/s) and x131 cubic (1.9e-3 to 0.25 m/s, saturated; measured 2026-12-17;
+    Jacobian of a smaller box: largest growth rates 29.9 1/s cubic, 13.8 1/s close-packed). The cubic lattice at
+    h/dx 1.5 and 1.7 grows too, later; at h/dx 2 it stays at its acoustic level (x0.9; 1.6e-4 to 1.9e-4 m/s to
+    t = 1.2 s). This is why a 3-D tank at rest at h/dx 1.3 is not still (docs/walls.md). 15-100 s each on one
+    thread."""
+    sim = _box_3d(lattice, h_over_dx)
+    speeds = {}
+    for t in (0.15, 0.6):
+        sim.run(t)
+        speeds[t] = float(np.linalg.norm(sim.velocities, axis=1).max())
+    ratio = speeds[0.6] / speeds[0.15]
+    print(f"{lattice} h/dx {h_over_dx}: max speed {speeds[0.15]:.2e} -> {speeds[0.6]:.2e} m/s (x{ratio:.1f})")
+    assert (ratio > 10.0) if grows else (ratio < 2.0)
