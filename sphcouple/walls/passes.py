@@ -175,18 +175,32 @@ def first_moment(a, c, pos, V, cell_start, seg_count, seg_lo, seg_hi, seg_shift,
             my += F * ry
             mz += F * rz
         lo, hi = segment_range(v_start, seg_lo, seg_hi, c, k)
-        for j in range(lo, hi):
-            v = v_order[j]
-            rx, ry, rz, r2 = pair_vector(xa, ya, za, vpos, v)
-            if r2 >= radius2 or (flagged and hidden(vis, a, pos[a, 0], pos[a, 1], rx, ry, -1, v)):
-                continue
-            F = vV[v] * grad_norm * kernel_dfdq_over_q(kind, (r2 ** 0.5) * inv_h)
-            mx += F * rx
-            my += F * ry
-            mz += F * rz
+        _, mx, my, mz = add_vertex_sums(a, xa, ya, za, lo, hi, pos, v_order, vpos, vV, kind, inv_h, 0.0, grad_norm,
+                                        radius2, flagged, vis, 0.0, mx, my, mz)
     gx, gy, gz = add_grad_gamma(a, c, pos, seg_shift, p_start, p_end, p_elem, p_shift, p_integral, enorm, kappa,
                                 flagged, vis, gx, gy, gz)
     return mx, my, mz, gx, gy, gz
+
+
+@njit(cache=True, inline="always")
+def add_vertex_sums(a, xa, ya, za, lo, hi, pos, v_order, vpos, vV, kind, inv_h, w_norm, grad_norm, radius2, flagged,
+                    vis, S, mx, my, mz):
+    """(S, m_x, m_y, m_z) + the sums over the vertex particles v_order[lo:hi] within the support of fluid particle a
+    (seen from its image xa, ya, za) but those a wall hides from it: S += V_v w_av (skipped for w_norm = 0) and
+    m += V_v grad_a w_av."""
+    for j in range(lo, hi):
+        v = v_order[j]
+        rx, ry, rz, r2 = pair_vector(xa, ya, za, vpos, v)
+        if r2 >= radius2 or (flagged and hidden(vis, a, pos[a, 0], pos[a, 1], rx, ry, -1, v)):
+            continue
+        q = (r2 ** 0.5) * inv_h
+        if w_norm != 0.0:
+            S += vV[v] * w_norm * kernel_f(kind, q)
+        F = vV[v] * grad_norm * kernel_dfdq_over_q(kind, q)
+        mx += F * rx
+        my += F * ry
+        mz += F * rz
+    return S, mx, my, mz
 
 
 @njit(cache=True, inline="always")

@@ -27,10 +27,7 @@ as in `passes.wall_rates`).
 from numba import njit
 
 from ..cells import segment_range, shifted
-from ..kernels import kernel_dfdq_over_q, kernel_f
-from ..pairs import pair_vector
-from .passes import add_grad_gamma
-from .visibility import hidden
+from .passes import add_grad_gamma, add_vertex_sums
 
 
 @njit(cache=True, inline="always")
@@ -48,17 +45,8 @@ def wall_shift_sums(a, c, pos, seg_count, seg_lo, seg_hi, seg_shift, kind, inv_h
     for k in range(seg_count[c]):
         xa, ya, za = shifted(pos, a, seg_shift, c, k, -1.0)
         lo, hi = segment_range(v_start, seg_lo, seg_hi, c, k)
-        for j in range(lo, hi):
-            v = v_order[j]
-            rx, ry, rz, r2 = pair_vector(xa, ya, za, vpos, v)
-            if r2 >= radius2 or (flagged and hidden(walls[11:], a, pos[a, 0], pos[a, 1], rx, ry, -1, v)):
-                continue
-            q = (r2 ** 0.5) * inv_h
-            S += vV[v] * w_norm * kernel_f(kind, q)
-            F = vV[v] * grad_norm * kernel_dfdq_over_q(kind, q)
-            mx += F * rx
-            my += F * ry
-            mz += F * rz
+        S, mx, my, mz = add_vertex_sums(a, xa, ya, za, lo, hi, pos, v_order, vpos, vV, kind, inv_h, w_norm, grad_norm,
+                                        radius2, flagged, walls[11:], S, mx, my, mz)
     mx, my, mz = add_grad_gamma(a, c, pos, seg_shift, p_start, p_end, p_elem, p_shift, p_integral, enorm, -1.0,
                                 flagged, walls[11:], mx, my, mz)
     return S, mx, my, mz
