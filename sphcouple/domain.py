@@ -52,9 +52,14 @@ class Domain:
                              f"start, the first at {x}: enlarge the domain or move the fluid")
 
     def remove_outside(self, fluid, t):
-        """Remove the fluid particles outside the box now (time t) and log them; returns how many."""
-        if count_outside(fluid.pos, self.lower, self.upper) == 0:
+        """Remove the fluid particles outside the box now (time t) and log them; returns how many. Raises
+        RuntimeError if none would be left (a run cannot go on without fluid)."""
+        count = count_outside(fluid.pos, self.lower, self.upper)
+        if count == 0:
             return 0
+        if count == fluid.n:
+            raise RuntimeError(f"all {count} fluid particles have left the domain {self.box!r} by t = {t:.6g}: "
+                               f"no fluid is left to step")
         gone = ~np.all((fluid.pos >= self.lower) & (fluid.pos < self.upper), axis=1)
         self._log = {"t": np.append(self._log["t"], np.full(int(gone.sum()), t)),
                      "id": np.append(self._log["id"], fluid.ids[gone]),

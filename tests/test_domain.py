@@ -66,6 +66,13 @@ def test_removal_log_survives_a_checkpoint(tmp_path):
         np.testing.assert_array_equal(a.positions, b.positions)
 
 
+def test_a_run_whose_fluid_all_leaves_stops_with_a_clear_error():
+    sim = _translating_block().build()
+    with pytest.raises(RuntimeError, match="all 10 fluid particles have left the domain"):
+        sim.run(1.4)  # the last column (10 particles, the others removed before) crosses X_OUT at t = 1.275
+    assert sim.fluid.n == 10 and sim.domain.removed == 190 and sim.t > 1.27
+
+
 @pytest.mark.parametrize("domain, match", [(Box((0, 0, 0), (1, 1, 1)), "Box of dimension 2"),
                                            ((0, 1), "Box of dimension 2"),
                                            (Box((0.2, -1), (2, 2)), "outside the domain")])
