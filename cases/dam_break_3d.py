@@ -98,13 +98,19 @@ def measured():
     return {k: (data[:, 0], data[:, i]) for i, k in enumerate(names) if k != "t"}
 
 
-def metrics(sim):
-    """Particles lost; RMS error of every gauge and sensor against the measurement; P1's first peak."""
+def escapes(sim):
+    """(particles lost through a wall: removed below the tank's top or inside the box now, particles removed above
+    the top: over the open tank's rim)."""
     _, _, gone = sim.domain.removed_at()
     over_top = int(np.count_nonzero(gone[:, 2] > TANK[2]))
     in_box = int(np.count_nonzero(Box(BOX_LOWER, BOX_UPPER).contains(sim.positions)))
-    out = {"particles_lost": gone.shape[0] - over_top + in_box, "particles_over_top": over_top,
-           "wall_stops": int(sim.fluid.walls.stops[0])}
+    return gone.shape[0] - over_top + in_box, over_top
+
+
+def metrics(sim):
+    """Particles lost; RMS error of every gauge and sensor against the measurement; P1's first peak."""
+    lost, over_top = escapes(sim)
+    out = {"particles_lost": lost, "particles_over_top": over_top, "wall_stops": int(sim.fluid.walls.stops[0])}
     hist = {k: np.asarray(v) for k, v in sim.probe_history.items()}
     t = hist["t"]
     ref = measured()

@@ -87,5 +87,5 @@ def test_dam_break_3d_keeps_its_water_through_the_first_impacts():
         sim.step()
     x = sim.positions
     assert sim.domain.removed == 0 and not np.any((x < 0) | (x > np.array(dam_break_3d.TANK)))
-    assert dam_break_3d.metrics(sim)["particles_lost"] == 0
+    assert dam_break_3d.escapes(sim) == (0, 0)
     assert sim.fluid.walls.stops[0] > 0
