@@ -138,7 +138,7 @@ def test_lid_driven_cube_keeps_its_particles():
     """The 3-D cavity: a unit cube of walls whose lid (z = 1) slides at U = (1, 0, 0) by `SlidingWalls` (its edge
     vertices, shared with the fixed side walls, at the velocity that keeps both impermeable), Re 100, wall-aware
     shifting, 800 particles (dx = 0.1): 0 particles outside at every 1,000 steps to 10,000 (t = 31), density
-    within 5% of rho0 (1.7% measured). About 24 minutes on one loaded thread (142 ms a step)."""
+    within 5% of rho0 (1.7% measured). 19-24 minutes on one thread (111-142 ms a step)."""
     dx = 0.1
     geo = SurfaceGeometry().add_box((0, 0, 0), (1, 1, 1), dx).finish()
     lid = geo.centres[:, 2] > 1.0 - 1e-9
