@@ -26,35 +26,36 @@ from sphcouple.walls import gamma3d  # noqa: E402
 
 
 @njit(cache=True)
-def _both(kind, h, pos, owner, elem, p0, p1, p2, n):
-    total = 0.0
-    for i in range(owner.shape[0]):
-        a, s = owner[i], elem[i]
-        I, D = gamma3d.triangle_integral_and_deficit(kind, h, pos[a, 0], pos[a, 1], pos[a, 2], p0[s, 0], p0[s, 1],
-                                                     p0[s, 2], p1[s, 0], p1[s, 1], p1[s, 2], p2[s, 0], p2[s, 1],
-                                                     p2[s, 2], n[s, 0], n[s, 1], n[s, 2])
-        total += I + D
-    return total
+def _both(kind, h, ax, ay, az, p0, p1, p2, n, s):
+    I, D = gamma3d.triangle_integral_and_deficit(kind, h, ax, ay, az, p0[s, 0], p0[s, 1], p0[s, 2], p1[s, 0],
+                                                 p1[s, 1], p1[s, 2], p2[s, 0], p2[s, 1], p2[s, 2], n[s, 0], n[s, 1],
+                                                 n[s, 2])
+    return I + D
 
 
 @njit(cache=True)
-def _integral(kind, h, pos, owner, elem, p0, p1, p2, n):
-    total = 0.0
-    for i in range(owner.shape[0]):
-        a, s = owner[i], elem[i]
-        total += gamma3d.triangle_integral(kind, h, pos[a, 0], pos[a, 1], pos[a, 2], p0[s, 0], p0[s, 1], p0[s, 2],
-                                           p1[s, 0], p1[s, 1], p1[s, 2], p2[s, 0], p2[s, 1], p2[s, 2])
-    return total
+def _integral(kind, h, ax, ay, az, p0, p1, p2, n, s):
+    return gamma3d.triangle_integral(kind, h, ax, ay, az, p0[s, 0], p0[s, 1], p0[s, 2], p1[s, 0], p1[s, 1], p1[s, 2],
+                                     p2[s, 0], p2[s, 1], p2[s, 2])
 
 
 @njit(cache=True)
-def _frame(kind, h, pos, owner, elem, p0, p1, p2, n):
+def _frame(kind, h, ax, ay, az, p0, p1, p2, n, s):
+    f = gamma3d._frame(h, ax, ay, az, p0[s, 0], p0[s, 1], p0[s, 2], p1[s, 0], p1[s, 1], p1[s, 2], p2[s, 0], p2[s, 1],
+                       p2[s, 2])
+    return f[1] + f[5]
+
+
+PARTS = {"I_T and D_T": _both, "I_T alone": _integral, "frame alone": _frame}
+
+
+@njit(cache=True)
+def _over_pairs(part, kind, h, pos, owner, elem, p0, p1, p2, n):
+    """The sum of part(...) over the pairs (owner[i], elem[i]): one loop, compiled for each part."""
     total = 0.0
     for i in range(owner.shape[0]):
-        a, s = owner[i], elem[i]
-        f = gamma3d._frame(h, pos[a, 0], pos[a, 1], pos[a, 2], p0[s, 0], p0[s, 1], p0[s, 2], p1[s, 0], p1[s, 1],
-                           p1[s, 2], p2[s, 0], p2[s, 1], p2[s, 2])
-        total += f[1] + f[5]
+        a = owner[i]
+        total += part(kind, h, pos[a, 0], pos[a, 1], pos[a, 2], p0, p1, p2, n, elem[i])
     return total
 
 
@@ -76,12 +77,12 @@ def main(argv=None):
     args = (f.kernel.kind, f.h, f.pos, owner, elem, w.ep0, w.ep1, w.ep2, w.enorm)
     print(f"3-D dam break dx = {a.dx:.4g}: {f.n} fluid particles, {len(rows)} near walls, {len(elem)} pairs "
           f"({len(elem) / len(rows):.0f} a near-wall particle)")
-    for name, fn in (("I_T and D_T", _both), ("I_T alone", _integral), ("frame alone", _frame)):
-        fn(*args)
+    for name, part in PARTS.items():
+        _over_pairs(part, *args)
         times = []
         for _ in range(a.repeats):
             start = time.perf_counter()
-            fn(*args)
+            _over_pairs(part, *args)
             times.append(time.perf_counter() - start)
         print(f"{name:12s} {statistics.median(times) / len(elem) * 1e9:6.0f} ns a pair (median of {a.repeats})")
 
