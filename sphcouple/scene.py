@@ -86,7 +86,9 @@ class Scene:
         else:
             self.periodic_flags = (False,) * dim
         self.periodic = periodic
-        self.domain = Domain(domain, dim) if domain is not None else None  # validated here, built afresh
+        if domain is not None:
+            Domain(domain, dim)  # validates it; `build` makes each simulation its own
+        self.domain = domain
         self.effects = {}
         for name, value in (("gravity", gravity), ("viscosity", viscosity),
                             ("density_diffusion", density_diffusion), ("shifting", shifting)):
@@ -200,8 +202,9 @@ class Scene:
             raise ValueError("the scene has no fluid: call add_fluid(region) first")
         pos, which, volume, vel, rho = self._particles()
         self._check_periodic_fit(pos)
-        if self.domain is not None:
-            self.domain.check_contains(pos)
+        domain = Domain(self.domain, self.dim) if self.domain is not None else None
+        if domain is not None:
+            domain.check_contains(pos)
         if len(np.unique(np.round(pos / (1e-6 * self.dx)), axis=0)) != len(pos):
             raise ValueError("fluid regions overlap: particles would sit on top of each other")
         if self.walls is not None:
@@ -219,7 +222,6 @@ class Scene:
             fluid.rho[:] = r
             fluid.mass[:] = r * volume[fluid.ids]
             fluid.normalise_to_lattice()
-        domain = Domain(self.domain.box, self.dim) if self.domain is not None else None
         sim = Simulation(self, fluid, KickDriftKick(), self.time_step, self.probes, coupling=self.coupling,
                          domain=domain)
         if self.walls is not None:
@@ -264,7 +266,7 @@ class Scene:
         return {"dim": self.dim, "dx": self.dx, "h_over_dx": self.h_over_dx, "kernel": self.kernel.name,
                 "rho0": self.eos.rho0, "c0": self.eos.c0, "gamma": self.eos.gamma, "p_back": self.eos.p_back,
                 "periodic": list(self.periodic_flags),
-                "domain": ([list(self.domain.box.lower), list(self.domain.box.upper)]
+                "domain": ([list(self.domain.lower), list(self.domain.upper)]
                            if self.domain is not None else None),
                 "effects": {k: repr(v) for k, v in self.effects.items() if v is not None},
                 "packing": dict(self.packing.report or {}, options=repr(self.packing)) if self.packing else None,
