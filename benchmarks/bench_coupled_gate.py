@@ -2,7 +2,7 @@
 rigid gate (the same walls, fixed), particle-steps/s on 1 and 2 threads.
 
     python benchmarks/bench_coupled_gate.py [--dx 0.002 0.001] [--windows 40] [--repeats 3]
-        [--coupling explicit|implicit] [--reuse-windows 8] [--iqn-filter 1e-2] [--rho-inf 0]
+        [--coupling explicit|implicit] [--tolerance T] [--reuse-windows 8] [--iqn-filter 1e-2] [--rho-inf 0]
         [--threads 1 2]
 
 The coupled figure is the wall time of whole windows (fluid sub-steps, the wall path, the force sums, the
@@ -10,8 +10,8 @@ structure's generalised-alpha step with its Newton iterations, the balance recor
 took; the rigid figure times the same number of plain fluid steps from the same state. Medians of the repeats;
 overhead = coupled / rigid - 1. Implicit: the coupled step holds every fluid
 pass of its window, so the overhead is about the fluid passes per window less 1, plus the coupling's own cost;
-`--reuse-windows` and `--iqn-filter` set IQN-ILS, `--rho-inf` the structure's generalised-alpha (defaults those
-of `cases/flexible_gate.py`).
+`--tolerance` sets the implicit windows' convergence, `--reuse-windows` and `--iqn-filter` IQN-ILS, `--rho-inf`
+the structure's generalised-alpha (defaults those of `cases/flexible_gate.py`).
 """
 import argparse
 import inspect
@@ -27,12 +27,12 @@ sys.path.insert(0, str(HERE.parent / "cases"))
 from timing import run_worker  # noqa: E402
 
 
-def worker(dx, windows, repeats, coupling, reuse_windows, iqn_filter, rho_inf):
+def worker(dx, windows, repeats, coupling, tolerance, reuse_windows, iqn_filter, rho_inf):
     """Time one resolution in this process (its Numba thread count is fixed); print a JSON line."""
     import flexible_gate
 
-    scene, link = flexible_gate.build(dx, coupling=coupling, reuse_windows=reuse_windows, iqn_filter=iqn_filter,
-                                      rho_inf=rho_inf)
+    scene, link = flexible_gate.build(dx, coupling=coupling, tolerance=tolerance, reuse_windows=reuse_windows,
+                                      iqn_filter=iqn_filter, rho_inf=rho_inf)
     sim = scene.build()
     sim.run(5 * link.window)  # compile and leave the start-up transient
     coupled, rigid = [], []
@@ -66,6 +66,8 @@ def main(argv=None):
     import flexible_gate
 
     case = inspect.signature(flexible_gate.build).parameters  # the case's defaults
+    p.add_argument("--tolerance", type=float, default=case["tolerance"].default,
+                   help="implicit windows' relative tolerance (default: the case's)")
     p.add_argument("--reuse-windows", type=int, default=case["reuse_windows"].default,
                    help="IQN-ILS: past windows kept (default: the case's)")
     p.add_argument("--iqn-filter", type=float, default=case["iqn_filter"].default,
@@ -76,15 +78,17 @@ def main(argv=None):
     p.add_argument("--worker", type=float, default=None, help=argparse.SUPPRESS)
     a = p.parse_args(argv)
     if a.worker is not None:
-        return worker(a.worker, a.windows, a.repeats, a.coupling, a.reuse_windows, a.iqn_filter, a.rho_inf)
-    scheme = (f" (IQN-ILS, {a.reuse_windows} past windows, filter {a.iqn_filter:g})" if a.coupling == "implicit"
-              else "") + f", rho_inf {a.rho_inf:g}"
+        return worker(a.worker, a.windows, a.repeats, a.coupling, a.tolerance, a.reuse_windows, a.iqn_filter,
+                      a.rho_inf)
+    scheme = (f" (tolerance {a.tolerance:g}, IQN-ILS, {a.reuse_windows} past windows, filter {a.iqn_filter:g})"
+              if a.coupling == "implicit" else "") + f", rho_inf {a.rho_inf:g}"
     print(f"sphcouple flexible gate, {a.coupling} coupling{scheme}, {a.windows} windows x {a.repeats} repeats "
           f"(medians)")
     for dx in a.dx:
         for threads in a.threads:
             r = run_worker(__file__, ["--worker", dx, "--windows", a.windows, "--repeats", a.repeats,
-                                      "--coupling", a.coupling, "--reuse-windows", a.reuse_windows,
+                                      "--coupling", a.coupling, "--tolerance", a.tolerance,
+                                      "--reuse-windows", a.reuse_windows,
                                       "--iqn-filter", a.iqn_filter, "--rho-inf", a.rho_inf], threads)
             print(f"  dx {dx:g}: {r['fluid']} fluid + {r['vertices']} vertex particles, {threads} thread(s): coupled "
                   f"{r['coupled_particle_steps_per_second']:.3e}, rigid {r['rigid_particle_steps_per_second']:.3e} "

@@ -16,11 +16,13 @@ generalised-alpha (rho_inf 0: the mesh's high modes, which the fluid would see a
 the gate's first mode, about 15 Hz, is untouched at omega dt_c ~ 0.02) with the coupling window as its step. At
 rho_inf 0.5 the light gate's force alternates from window to window (a mode near 1.4 kHz, omega dt_c ~ 1.7):
 the largest second difference after 0.01 s is 26% of the mean force against 10% at 0, and the implicit windows
-take 3.33 fluid passes instead of 3.03 (the rubber gate 2.55 instead of 2.37, with the same tip RMS).
+take 3.33 fluid passes instead of 3.03 (the rubber gate 2.55 instead of 2.37, with the same tip RMS; both at
+tolerance 1e-4).
 
 Coupling (`interface.StructureCoupling`, docs/interface.md): `implicit` (default: fixed-point iterations per window
 with IQN-ILS keeping the last 8 windows' columns behind a QR filter of 1e-2, or `--relaxation aitken`, to a
-relative tolerance 1e-4) or `explicit` (staggered: the fluid on the
+relative tolerance `--tolerance` 1e-2 of the window's motion: the tip RMS and the work balance of 1e-4, with 1.83
+fluid passes a window instead of 2.30, docs/interface.md) or `explicit` (staggered: the fluid on the
 structure's predicted motion, then the structure with the fluid's mean forces); `--density-factor 0.1` gives the
 light-gate variant. Writes fields.h5/.xdmf (particles, wall elements, the gate's mesh) and flexible_gate_tip.png.
 
@@ -80,13 +82,15 @@ class GateProbe:
 
 
 def build(dx, coupling="implicit", window=None, relaxation="iqn-ils", density_factor=1.0, stiffness_factor=1.0,
-          clearance=None, tank_length=TANK_LENGTH, rho_inf=0.0, tolerance=1e-4, max_iterations=30, plane="strain",
-          path="linear", tank_height=TANK_HEIGHT, reuse_windows=8, iqn_filter=1e-2, gate_cells=(2, 16), **options):
+          clearance=None, tank_length=TANK_LENGTH, rho_inf=0.0, tolerance=1e-2, max_iterations=30, plane="strain",
+          path="linear", tank_height=TANK_HEIGHT, reuse_windows=8, iqn_filter=1e-2, gate_cells=(2, 16),
+          **options):
     """(scene, coupling) of the gate case; `options` go to `water_scene`. `window` defaults to the
     fluid's CFL step at rest rounded to about 5 steps (the explicit scheme needs a window well below the
     gate's added-mass time); `stiffness_factor` and `density_factor` scale E and the gate's density (rigid
     limit and light-gate variants); `plane` is "strain" (a wide plate in cylindrical bending) or "stress";
-    `reuse_windows` and `iqn_filter` are IQN-ILS's past windows and QR filter (`interface.schemes.IQNILS`);
+    `reuse_windows` and `iqn_filter` are IQN-ILS's past windows and QR filter (`interface.schemes.IQNILS`),
+    `tolerance` that of the implicit windows (`interface.StructureCoupling`);
     `rho_inf` is the generalised-alpha spectral radius (None: average-acceleration
     Newmark, which keeps the mesh's undamped high modes, seen by the fluid as wall jitter); `gate_cells` is the
     gate's grid (across, along) of P2 triangle pairs (static tip deflection under a uniform load 1.7% below the
@@ -193,12 +197,14 @@ def main(argv=None):
                         help="implicit (default: IQN-ILS iterations per window) or explicit (one pass)")
     parser.add_argument("--relaxation", choices=["iqn-ils", "aitken", "constant"], default="iqn-ils")
     parser.add_argument("--reuse-windows", type=int, default=8,
-                        help="IQN-ILS: past windows kept in the Jacobian (default 8: 2.37 fluid passes a window "
-                             "on the rubber gate at 2 mm, 3.03 on the light one; 3.7 and 8.0 with none at "
-                             "rho_inf 0.5)")
+                        help="IQN-ILS: past windows kept in the Jacobian (default 8: 2.30 fluid passes a window "
+                             "on the rubber gate at 2 mm and tolerance 1e-4, 3.00 on the light one; 3.7 and 8.0 "
+                             "with none at rho_inf 0.5)")
     parser.add_argument("--iqn-filter", type=float, default=1e-2,
                         help="IQN-ILS: QR filter, columns nearly dependent on newer ones below it are dropped "
                              "(default 1e-2; with 1e-10 and 3 past windows the light gate is unstable)")
+    parser.add_argument("--tolerance", type=positive, default=1e-2,
+                        help="implicit: relative tolerance on the window's interface motion (default 1e-2)")
     parser.add_argument("--window", type=positive, default=None, help="coupling window, s (default: about 5 fluid steps)")
     parser.add_argument("--density-factor", type=positive, default=1.0, help="gate density factor (0.1: light gate)")
     parser.add_argument("--tank-height", type=positive, default=TANK_HEIGHT,
@@ -220,7 +226,7 @@ def main(argv=None):
     scene, link = build(a.dx, coupling=a.coupling, window=a.window, relaxation=a.relaxation,
                         density_factor=a.density_factor, clearance=a.clearance, rho_inf=a.rho_inf,
                         plane=a.plane, tank_height=a.tank_height, reuse_windows=a.reuse_windows,
-                        iqn_filter=a.iqn_filter, stiffness_factor=a.gate_E / GATE_E, gate_cells=tuple(a.gate_cells))
+                        iqn_filter=a.iqn_filter, tolerance=a.tolerance, stiffness_factor=a.gate_E / GATE_E, gate_cells=tuple(a.gate_cells))
     sim = scene.build()
     params = dict(scene.describe(), water=[WATER_WIDTH, WATER_HEIGHT], rho_water=RHO0, g=G,
                   tank=[TANK_LENGTH, a.tank_height],

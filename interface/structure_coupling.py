@@ -6,7 +6,8 @@ refine the facets into triangles (`SurfaceGeometry.add_mesh_boundary`), each ver
 reference coordinates there. Both are a `fem.wetted.InterfaceMap`: the rest is the same in 2-D and 3-D. One
 coupling window [t0, t1]:
 
-    x = (u1 - u0, dt_c v1) of the wetted dofs, guessed from the last window's mean acceleration (`_predict`)
+    x = u1 - u0 of the wetted dofs (with dt_c v1 on the Hermite path), guessed from the last window's mean
+        acceleration (`_predict`)
     repeat (the scheme: explicit = once; implicit = fixed-point iterations, Aitken or IQN-ILS):
         fluid, from its state at t0: the vertex particles move from the structure's position at t0 to that of x
             at t1 (consistent mapping; `path`: straight at the mean velocity, or the cubic Hermite through both
@@ -212,11 +213,14 @@ class StructureCoupling:
 
     # --- one window ---------------------------------------------------------------------------------------
     def _x(self):
-        """The scheme's interface vector: the window's displacement of the wetted dofs and dt_c times their
-        velocity, (u1 - u0, dt_c v1), both lengths moved in a window, so that the residual |x~ - x| / |x~| measures
-        the window's motion (u itself would hide it, and v in m/s would swamp it)."""
+        """The scheme's interface vector: what the fluid reads of the structure over a window. On the linear path the
+        window's displacement of the wetted dofs, u1 - u0 (the fluid moves at (u1 - u0) / dt_c and never sees v1);
+        on the Hermite path also dt_c times their end velocity, (u1 - u0, dt_c v1). Both parts are lengths moved in a
+        window, so that the residual |x~ - x| / |x~| measures the window's motion (u itself would hide it, and v in
+        m/s would swamp it)."""
         s = self.structure
-        return np.concatenate([s.u[self._dofs] - self._u0, self.window * s.v[self._dofs]])
+        du = s.u[self._dofs] - self._u0
+        return du if self.path == "linear" else np.concatenate([du, self.window * s.v[self._dofs]])
 
     def _predict(self):
         """The window-end guess of the interface vector: second order in the mean accelerations of the wetted dofs
@@ -226,13 +230,16 @@ class StructureCoupling:
         v0 = s.v[self._dofs]
         a = (v0 - self._v_last) / dt if self._v_last is not None else np.zeros_like(v0)
         self._v_last = v0.copy()
-        return np.concatenate([dt * v0 + 0.5 * dt * dt * a, dt * (v0 + dt * a)])
+        du = dt * v0 + 0.5 * dt * dt * a
+        return du if self.path == "linear" else np.concatenate([du, dt * (v0 + dt * a)])
 
     def _end_state(self, x):
-        """The vertex particles' (positions, velocities) at the window end from an interface vector x."""
+        """The vertex particles' (positions, velocities) at the window end from an interface vector x (on the
+        linear path the velocity is the path's, x / dt_c)."""
         s, n = self.structure, len(self._dofs)
         u, v = s.u.copy(), s.v.copy()
-        u[self._dofs], v[self._dofs] = self._u0 + x[:n], x[n:] / self.window
+        u[self._dofs] = self._u0 + x[:n]
+        v[self._dofs] = (x[n:] if self.path == "hermite" else x[:n]) / self.window
         return self._split_state(u, v)
 
     def advance(self, sim):

@@ -50,21 +50,24 @@ def test_force_and_moment_balance_every_window(coupling):
         assert np.abs(h[f"fluid_force_{d}"] + h[f"wall_force_on_fluid_{d}"]).max() <= 1e-12 * scale
     assert np.abs(h["moment_mesh"] - h["moment_fluid"]).max() <= 1e-12 * np.abs(h["moment_fluid"]).max()
     if coupling == "implicit":
-        assert h["coupling_iterations"][1:].min() >= 2
+        assert h["coupling_iterations"][1:].max() >= 2  # it iterates (a window may converge on its first pass)
 
 
-def test_walls_ride_on_the_mesh():
+@pytest.mark.parametrize("path", ["linear", "hermite"])
+def test_walls_ride_on_the_mesh(path):
     """At the end of a converged implicit window the structure's vertex particles sit at the mesh's split points
-    (consistent mapping, to the coupling tolerance) and have moved at the window's mean velocity (the linear
-    path); the other walls have not moved."""
-    sim, link, _ = _run(3, coupling="implicit", tolerance=1e-10, max_iterations=60)
+    (consistent mapping, to the coupling tolerance) and move at the window's mean velocity (the linear path, whose
+    interface vector is the displacement alone) or at the mesh's velocity there (the Hermite path, whose vector
+    holds the end velocity too); the other walls have not moved."""
+    sim, link, _ = _run(3, coupling="implicit", tolerance=1e-10, max_iterations=60, path=path)
     walls = sim.fluid.walls
     pts = link.wetted.coordinates(link.k)
     start = link._start[0].reshape(pts.shape)
     moved = np.abs(pts - start).max()
     assert moved > 1e-7
     assert np.abs(walls.vpos[link._vertices, :2] - pts).max() <= 1e-8 * moved
-    assert np.abs(walls.vvel[link._vertices, :2] - (pts - start) / link.window).max() <= 1e-8 * moved / link.window
+    velocity = (pts - start) / link.window if path == "linear" else link.wetted.velocities(link.k)
+    assert np.abs(walls.vvel[link._vertices, :2] - velocity).max() <= 1e-8 * np.abs(velocity).max()
     others = np.setdiff1d(np.arange(len(walls.vpos)), link._vertices.ravel())
     assert np.array_equal(walls.vpos[others, :2], walls.geometry.vertices[others])
     assert np.abs(link.structure.u).max() > 1e-7  # the gate has moved
@@ -97,7 +100,7 @@ def test_restore_state_continues_bit_identically():
 
 
 def test_set_up_errors():
-    """A wall that does not contain the wetted boundary, a wrong integrator step, a prescribed wall motion."""
+    """A wall that does not contain the wetted boundary, a wrong integrator step, a bad window or scheme."""
     scene, link = flexible_gate.build(DX, packing=None)
     walls = WallSystem(WallGeometry().add_open_tank((0.0, 0.0), (0.2, 0.3), DX).finish())
     scene.walls = walls
@@ -164,7 +167,7 @@ def test_describe_records_the_scheme_options_and_the_integrator():
     _, b = flexible_gate.build(DX, packing=None, reuse_windows=0, iqn_filter=1e-10)
     _, c = flexible_gate.build(DX, packing=None, rho_inf=0.5)
     da, db, dc = a.describe(), b.describe(), c.describe()
-    assert da["scheme_options"] == {"tolerance": 1e-4, "atol": 1e-12, "max_iterations": 30, "on_max": "warn",
+    assert da["scheme_options"] == {"tolerance": 1e-2, "atol": 1e-12, "max_iterations": 30, "on_max": "warn",
                                     "omega0": 0.1, "reuse_windows": 8, "filter": 1e-2}
     assert db["scheme_options"]["reuse_windows"] == 0 and db["scheme_options"]["filter"] == 1e-10
     assert da["integrator_parameters"] != dc["integrator_parameters"] and len(da["integrator_parameters"]) == 4

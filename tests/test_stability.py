@@ -208,7 +208,7 @@ def test_fast_piston_energy_bounded_by_its_work(piston_run):
 def test_light_gate_implicit_coupling_converges():
     """The flexible gate at a tenth of its density (cases/flexible_gate.py, dx = 4 mm, no packing, implicit IQN-ILS
     coupling: the added-mass case an explicit scheme cannot run) for 0.03 s: every window converges (residual
-    below the scheme's tolerance 1e-4, scheme log says converged), no fluid particle inside the gate, no blow-up,
+    below the scheme's tolerance, 1e-2 of the window's motion, scheme log says converged), no fluid particle inside the gate, no blow-up,
     every particle in the tank, and the interface balances as in test_interface_coupling (nodal loads = mean F_s
     = -force on the fluid to 1e-12 of the force scale)."""
     scene, link = flexible_gate.build(0.004, density_factor=0.1, packing=None)
@@ -219,7 +219,7 @@ def test_light_gate_implicit_coupling_converges():
           f"{h['coupling_residual'][1:].max():.2e}, rho {np.abs(sim.density / RHO0 - 1).max():.4f}, "
           f"tip_x {h['tip_x'][-1]:.2e}")
     assert blow_up_reason(sim.fluid) is None
-    assert h["coupling_residual"][1:].max() <= 1e-4 and len(h["t"]) == link.windows + 1
+    assert h["coupling_residual"][1:].max() <= link.scheme.tolerance and len(h["t"]) == link.windows + 1
     assert all(entry["converged"] for entry in link.scheme.log)
     assert h["particles_in_gate"].max() == 0
     assert np.all(in_box(0.0, flexible_gate.TANK_LENGTH, 0.0)(sim))
