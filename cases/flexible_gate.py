@@ -21,7 +21,7 @@ tolerance 1e-4).
 
 Coupling (`interface.StructureCoupling`, docs/interface.md): `implicit` (default: fixed-point iterations per window
 with IQN-ILS keeping the last 8 windows' columns behind a QR filter of 1e-2, or `--relaxation aitken`, to a
-relative tolerance `--tolerance` 1e-2 of the window's motion: the tip RMS and the work balance of 1e-4, with 1.83
+relative tolerance `--tolerance` 1e-2 of the window's motion: the tip RMS and the work balance of 1e-4, with 1.82
 fluid passes a window instead of 2.30, docs/interface.md) or `explicit` (staggered: the fluid on the
 structure's predicted motion, then the structure with the fluid's mean forces); `--density-factor 0.1` gives the
 light-gate variant. Writes fields.h5/.xdmf (particles, wall elements, the gate's mesh) and flexible_gate_tip.png.

@@ -64,6 +64,12 @@ class WallSystem:
         self.vP = np.zeros(k)
         self.vV = np.zeros(k)
         self.vmass = np.zeros(k)
+        # the vertex masses, volumes and measures A_v when the masses were fixed (`fix_vertex_masses`): a moving
+        # wall's vertex keeps m_v / A_v and V_v / A_v (`_follow_measures`)
+        self.vmass_fixed = np.zeros(k)
+        self.vV_fixed = np.zeros(k)
+        self.vmeasure_fixed = np.ones(k)
+        self.masses_fixed = False
         self.eshift = self.cshift[:, 1].copy()  # the shift of e1 (2-D: closing a wall across a periodic face)
         self.ep0 = np.zeros((m, 3))
         self.ep1 = np.zeros((m, 3))
@@ -137,9 +143,7 @@ class WallSystem:
         gv = formulas.gamma(fluid.kernel.kind, fluid.h, self.vpos[:, :d], elements, normals)
         if d == 2:
             gv += self._hidden_vertex_deficits(fluid, np.array(images))
-        share = np.bincount(self.geometry.elements.ravel(), weights=np.repeat(self.geometry.measures, d),
-                            minlength=len(self.vpos)) / d
-        self.vV[:] = fluid.dx * share * gv
+        self.vV[:] = fluid.dx * self._vertex_measures() * gv
         self.vmass[:] = fluid.eos.rho0 * self.vV
         if self.open is not None:  # the vertex volumes without the mass an open vertex holds (`exchange_open`)
             self.vV_wall = self.vV.copy()
@@ -205,6 +209,31 @@ class WallSystem:
         if self.dim == 3:
             self.ep2[:] = self.vpos[self.e2] + self.cshift[:, 2]
 
+    def _vertex_measures(self):
+        """A_v: the measures (lengths, areas) of the elements at each vertex as placed, shared equally among
+        their d corners and summed."""
+        if self.dim == 3:
+            measure = 0.5 * np.linalg.norm(np.cross(self.ep1 - self.ep0, self.ep2 - self.ep0), axis=1)
+        else:
+            measure = np.linalg.norm(self.ep1 - self.ep0, axis=1)
+        return np.bincount(self.geometry.elements.ravel(), weights=np.repeat(measure, self.dim),
+                           minlength=len(self.vpos)) / self.dim
+
+    def _follow_measures(self):
+        """Fixed masses on a moving wall: scale each vertex's fixed mass and volume by A_v / A_v(fixed), so that a
+        wall that stretches or shrinks (a piston's floor, a deforming structure) keeps the mass per unit measure
+        the fluid layer it caps has, instead of crowding its fixed masses together (the fast piston's floor
+        created 0.05 of E_ref that way at 10 rows, docs/walls.md). gamma_v is held at its fixed value."""
+        ratio = self._vertex_measures() / self.vmeasure_fixed
+        if self.open is None:
+            np.multiply(self.vmass_fixed, ratio, out=self.vmass)
+            np.multiply(self.vV_fixed, ratio, out=self.vV)
+        else:  # an open vertex adds the mass it holds (`exchange_open`)
+            np.multiply(self.vmass_fixed, ratio, out=self.vmass_wall)
+            np.multiply(self.vV_fixed, ratio, out=self.vV_wall)
+            self.vmass[:] = self.vmass_wall + self.held
+            self.vV[:] = self.vV_wall + self.held / self.vrho
+
     def _raw_normals(self):
         """Unit normals of the elements as placed: the segment's left normal (2-D), (p1 - p0) x (p2 - p0) (3-D)."""
         if self.dim == 3:
@@ -239,6 +268,8 @@ class WallSystem:
         self._update_elements()
         if element_velocities is not None:
             self.evel[:, :d] = element_velocities
+        if self.masses_fixed:
+            self._follow_measures()
 
     def move_to(self, t):
         """Apply the prescribed motion at time t (no-op for fixed walls): `motion(t)` returns (positions,
@@ -307,8 +338,11 @@ class WallSystem:
             self.vmass_wall = self.vrho * self.vV_wall
             self.vmass[:] = self.vmass_wall + self.held
             self.vV[:] = self.vV_wall + self.held / self.vrho
+            self.vmass_fixed[:], self.vV_fixed[:] = self.vmass_wall, self.vV_wall
         else:
             self.vmass[:] = self.vrho * self.vV
+            self.vmass_fixed[:], self.vV_fixed[:] = self.vmass, self.vV
+        self.vmeasure_fixed[:] = self._vertex_measures()
         self.masses_fixed = True
 
     # --- open boundaries (`walls.open_boundary`) ------------------------------------------------------
