@@ -35,6 +35,7 @@ from sphcouple.guards import blow_up_reason  # noqa: E402
 from sphcouple.probes import Energies, MaxSpeed  # noqa: E402
 from sphcouple.walls.geometry2d import WallGeometry  # noqa: E402
 from sphcouple.walls.system import WallSystem  # noqa: E402
+from sphcouple.walls.wavemaker import Piston  # noqa: E402
 
 pytestmark = pytest.mark.stability
 
@@ -138,23 +139,15 @@ def test_dam_break_impact_and_run_up():
     assert w.dH[-1] < -0.05 * e_ref  # the impact and the run-up dissipate (it did hit the wall)
 
 
-def piston_motion(vertices, W, U, ramp):
-    """WallSystem motion: every vertex left of the right wall (x < W) moves right by d(t) (W - x)/W, so the left
-    wall is a piston at x = d(t) and the floor's elements shorten evenly under the water (tangential motion: no
-    work against the pressure). d' = U (1 - cos(pi t / ramp))/2 up to `ramp`, then U."""
-    x0 = vertices[:, 0]
-    share = np.where(x0 < W * (1 - 1e-9), (W - x0) / W, 0.0)
-
-    def motion(t):
+def piston_displacement(U, ramp):
+    """(X, X') of the fast piston (`walls.wavemaker.Piston`): X' = U (1 - cos(pi t / ramp)) / 2 up to `ramp`,
+    then U."""
+    def displacement(t):
         if t < ramp:
-            d, v = 0.5 * U * (t - ramp / math.pi * math.sin(math.pi * t / ramp)), 0.5 * U * (1 - math.cos(math.pi * t / ramp))
-        else:
-            d, v = U * (t - 0.5 * ramp), U
-        pos, vel = vertices.copy(), np.zeros_like(vertices)
-        pos[:, 0] += d * share
-        vel[:, 0] = v * share
-        return pos, vel
-    return motion, lambda t: motion(t)[0][np.argmin(x0), 0]
+            return (0.5 * U * (t - ramp / math.pi * math.sin(math.pi * t / ramp)),
+                    0.5 * U * (1 - math.cos(math.pi * t / ramp)))
+        return U * (t - 0.5 * ramp), U
+    return displacement
 
 
 def run_piston(dx):
@@ -166,9 +159,12 @@ def run_piston(dx):
     _, H = aligned(0.25, dx)
     W = 0.5
     geo = WallGeometry().add_open_tank((0.0, 0.0), (W, 4 * H), dx).finish()
-    motion, piston = piston_motion(geo.vertices.copy(), W, U, ramp)
+    displacement = piston_displacement(U, ramp)
     scene = water_scene(geo, dx, W - 0.5 * dx, H, [MaxSpeed(), Energies()], u_max=2 * U)
-    scene.walls = WallSystem(geo, motion=motion)
+    scene.walls = WallSystem(geo, motion=Piston(geo, W, displacement))
+
+    def piston(t):
+        return displacement(t)[0]
     sim = scene.build()
 
     def inside(s):

@@ -1,0 +1,97 @@
+"""Linear wave theory (sphcouple.waves) and the piston wavemaker's wall motion (sphcouple.walls.wavemaker)."""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from sphcouple.walls.geometry2d import WallGeometry
+from sphcouple.walls.wavemaker import Piston
+from sphcouple.waves import G, flap_height_per_stroke, paddle_signal, piston_height_per_stroke, wavenumber
+
+
+@pytest.mark.parametrize("period", [0.5, 1.0, 2.0, 8.0, 30.0])
+@pytest.mark.parametrize("depth", [0.05, 0.5, 5.0, 50.0])
+def test_wavenumber_solves_the_dispersion_relation(period, depth):
+    """omega^2 = g k tanh(k d) to 1e-14 relative over kd from about 0.02 to 800."""
+    k, omega = wavenumber(period, depth), 2.0 * math.pi / period
+    assert abs(G * k * math.tanh(k * depth) - omega**2) <= 1e-14 * omega**2
+
+
+def test_wavenumber_limits():
+    """Deep water (kd > 30): k = omega^2 / g to round-off; shallow (kd ~ 0.01): k = omega / sqrt(g d) within the
+    first correction (kd)^2 / 6 of the phase speed."""
+    omega = 2.0 * math.pi / 1.0
+    assert wavenumber(1.0, 100.0) == pytest.approx(omega**2 / G, rel=1e-14)
+    k = wavenumber(100.0, 0.5)
+    kd = k * 0.5
+    assert kd < 0.02
+    assert k == pytest.approx(2.0 * math.pi / 100.0 / math.sqrt(G * 0.5), rel=kd**2 / 6 * 1.1)
+    assert k != pytest.approx(2.0 * math.pi / 100.0 / math.sqrt(G * 0.5), rel=kd**2 / 6 * 0.9)
+
+
+def _biesel_integral(kd, shape):
+    """H/S = 4 sinh kd / (sinh 2kd + 2kd) int_0^1 shape(s) kd cosh(kd s) ds, s = (d + z) / d (Dean & Dalrymple
+    1991, eq. 6.13), by quadrature: an independent check of the closed forms."""
+    integral = quad(lambda s: shape(s) * kd * math.cosh(kd * s), 0.0, 1.0, epsabs=0.0, epsrel=1e-13)[0]
+    return 4.0 * math.sinh(kd) / (math.sinh(2.0 * kd) + 2.0 * kd) * integral
+
+
+@pytest.mark.parametrize("kd", [0.05, 0.5, 1.0, 2.0, 5.0])
+def test_transfer_functions_against_the_paddle_integral(kd):
+    """Piston (the whole depth moves by S) and flap hinged at the bed (S s): closed forms = quadrature to 1e-12."""
+    assert piston_height_per_stroke(kd) == pytest.approx(_biesel_integral(kd, lambda s: 1.0), rel=1e-12)
+    assert flap_height_per_stroke(kd) == pytest.approx(_biesel_integral(kd, lambda s: s), rel=1e-12)
+
+
+def test_transfer_function_limits():
+    """Shallow water: H/S = kd (piston: the stroke's volume S d is the wave's crest volume H L / (2 pi)) and kd / 2
+    (flap: half the mean displacement); deep water: 2 for the piston, 2 (1 - 1/kd) for the flap (to exponentially
+    small terms: its stroke fades with depth)."""
+    kd = 1e-3
+    assert piston_height_per_stroke(kd) == pytest.approx(kd, rel=1e-6)
+    assert flap_height_per_stroke(kd) == pytest.approx(kd / 2, rel=1e-6)
+    assert piston_height_per_stroke(30.0) == pytest.approx(2.0, rel=1e-12)
+    assert flap_height_per_stroke(30.0) == pytest.approx(2.0 * (1.0 - 1.0 / 30.0), rel=1e-12)
+
+
+def test_paddle_signal_ramp_and_rate():
+    """X' is the derivative of X (central differences, 1e-7 of the amplitude rate), r and r' continuous at the
+    ramp's end, and the amplitude stroke / 2 after it."""
+    stroke, period, ramp = 0.1, 1.3, 2.0
+    signal = paddle_signal(stroke, period, ramp)
+    eps = 1e-6
+    for t in np.linspace(0.01, 4.0, 37):
+        assert signal(t)[1] == pytest.approx((signal(t + eps)[0] - signal(t - eps)[0]) / (2 * eps),
+                                             abs=1e-7 * stroke / 2 * 2 * math.pi / period)
+    for k in (0, 1):
+        assert signal(ramp - 1e-9)[k] == pytest.approx(signal(ramp + 1e-9)[k], abs=1e-7)
+    late = [signal(t)[0] for t in np.linspace(ramp, ramp + period, 2001)]
+    assert max(late) == pytest.approx(stroke / 2, rel=1e-5)
+    assert signal(0.0) == (0.0, 0.0)
+
+
+def test_bad_wave_input():
+    for args in ((0.0, 1.0), (1.0, -1.0), (math.nan, 1.0)):
+        with pytest.raises(ValueError, match="positive period"):
+            wavenumber(*args)
+    with pytest.raises(ValueError, match="relative depth"):
+        piston_height_per_stroke(0.0)
+    with pytest.raises(ValueError, match="positive period"):
+        paddle_signal(0.1, 0.0)
+
+
+def test_piston_moves_its_wall_and_shortens_the_floor():
+    """In an open tank [0, 1] x [0, 0.5]: the left wall moves by X and at X', the right wall stays, the floor's
+    vertices move in proportion to their distance from the right wall, along the floor only."""
+    geo = WallGeometry().add_open_tank((0.0, 0.0), (1.0, 0.5), 0.1).finish()
+    piston = Piston(geo, 1.0, lambda t: (0.2 * t, 0.2))
+    pos, vel = piston(0.5)
+    x, y = geo.vertices[:, 0], geo.vertices[:, 1]
+    left, right, floor = x < 1e-12, x > 1.0 - 1e-12, (y < 1e-12) & (x > 1e-12) & (x < 1.0 - 1e-12)
+    assert np.allclose(pos[left, 0], 0.1) and np.allclose(vel[left, 0], 0.2)
+    assert np.array_equal(pos[right], geo.vertices[right]) and not vel[right].any()
+    assert np.allclose(pos[floor, 0], x[floor] + 0.1 * (1.0 - x[floor]))
+    assert np.allclose(vel[floor, 0], 0.2 * (1.0 - x[floor])) and not vel[:, 1].any()
+    with pytest.raises(ValueError, match="x_far"):
+        Piston(geo, 0.0, lambda t: (0.0, 0.0))
