@@ -5,8 +5,8 @@ energies), the geometry `Box`, the effects `Gravity`, `LaminarViscosity`, `Densi
 `ParticleShifting`, the kernels and the `TimeStepControl`; the walls `WallGeometry` (2-D boundary elements and
 vertex particles from polylines, boxes, tanks, arcs, mesh boundaries), `SurfaceGeometry` (3-D: triangulated
 boxes, tanks, rectangles, cylinders, surface meshes, mesh boundaries), `WallSystem` (their motion and slip),
-`OpenBoundary` (inlets and outlets on them: a given velocity or pressure), `Piston` (a piston wavemaker's wall
-motion) and `Packing` (the lattice relaxed against them); `interpolate`, `PointProbe` (velocity and pressure at
+`OpenBoundary` (inlets and outlets on them: a given velocity or pressure), `Piston` and `Flap` (wavemakers'
+wall motions) and `Packing` (the lattice relaxed against them); `interpolate`, `PointProbe` (velocity and pressure at
 points) and `HeightGauge` (water heights); linear wave theory in `sphcouple.waves`.
 The structure coupling is `interface.StructureCoupling`.
 """
@@ -24,9 +24,9 @@ from .walls.geometry2d import WallGeometry
 from .walls.open_boundary import OpenBoundary
 from .walls.surface import SurfaceGeometry
 from .walls.system import WallSystem
-from .walls.wavemaker import Piston
+from .walls.wavemaker import Flap, Piston
 
 __version__ = "0.1.0"
 __all__ = ["Scene", "Simulation", "Box", "Gravity", "LaminarViscosity", "DensityDiffusion", "ParticleShifting",
            "Tait", "WendlandC2", "WendlandC4", "CubicSpline", "TimeStepControl", "WallGeometry", "WallSystem",
-           "OpenBoundary", "Piston", "SurfaceGeometry", "Packing", "interpolate", "PointProbe", "HeightGauge", "__version__"]
+           "OpenBoundary", "Piston", "Flap", "SurfaceGeometry", "Packing", "interpolate", "PointProbe", "HeightGauge", "__version__"]

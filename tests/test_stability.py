@@ -35,7 +35,8 @@ from sphcouple.guards import blow_up_reason  # noqa: E402
 from sphcouple.probes import Energies, MaxSpeed  # noqa: E402
 from sphcouple.walls.geometry2d import WallGeometry  # noqa: E402
 from sphcouple.walls.system import WallSystem  # noqa: E402
-from sphcouple.walls.wavemaker import Piston  # noqa: E402
+from sphcouple.walls.wavemaker import Flap, Piston  # noqa: E402
+from sphcouple.waves import paddle_signal  # noqa: E402
 
 pytestmark = pytest.mark.stability
 
@@ -209,6 +210,35 @@ def test_fast_piston_energy_bounded_by_its_work():
     after = w.t >= 0.02
     assert w.reason is None and w.outside == 0
     assert np.all(w.dH[after] - w.work[after] <= PISTON_ENERGY_TOL * w.work[after])
+
+
+def test_flap_wavemaker_energy_bounded_by_its_work():
+    """A flap hinged at the bed (`walls.wavemaker.Flap`) at the left end of a 0.25 m deep, 1 m long pool (10 rows),
+    stroke 0.1 m at the water level, period 0.8 s, ramped over one period, for two periods: no blow-up, no
+    particle outside the tank, |rho/rho0 - 1| <= 1.5% (slow flow), and H(t) - H(0) - work <= 1e-3 E_ref, the
+    fixed-wall tolerance: the flap's elements keep their lengths. Measured (2026-12-18): at most 3.7e-4 E_ref
+    (the work is 0.029 E_ref at most; 8.1e-5 at 20 rows)."""
+    dx, T = 0.025, 0.8
+    _, H = aligned(0.25, dx)
+    W = 1.0
+    geo = WallGeometry().add_open_tank((0.0, 0.0), (W, 4 * H), dx).finish()
+    stroke = paddle_signal(0.1, T, ramp=T)
+    scene = water_scene(geo, dx, W - 0.5 * dx, H, [MaxSpeed(), Energies()], u_max=math.sqrt(G * H))
+    scene.walls = WallSystem(geo, motion=Flap(geo, (0.0, 0.0), H, stroke))
+    sim = scene.build()
+    flap = Flap(geo, (0.0, 0.0), H, stroke)
+
+    def inside(s):  # right of the paddle's line, inside the tank
+        x, y = s.positions[:, 0], s.positions[:, 1]
+        return (x > y * stroke(s.t)[0] / H) & (x < W) & (y > 0.0)
+    w = Watch(sim, inside, check_every=1).run(2 * T)
+    e_ref = 0.5 * RHO0 * G * H**2 * W
+    print(f"flap: steps {sim.steps}, rho {w.rho_dev:.4f}, work/E_ref {np.abs(w.work).max() / e_ref:.3f}, excess/E_ref "
+          f"{w.excess_energy() / e_ref:.2e}, outside {w.outside}")
+    assert w.reason is None and w.outside == 0
+    assert w.rho_dev <= RHO_AT_REST
+    assert w.excess_energy() <= ENERGY_TOL * e_ref
+    assert np.abs(flap(1.25 * T)[0] - geo.vertices).max() > 0.05  # the flap did turn (X = 0.05 m then)
 
 
 def test_light_gate_implicit_coupling_converges():

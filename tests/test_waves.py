@@ -1,4 +1,4 @@
-"""Linear wave theory (sphcouple.waves) and the piston wavemaker's wall motion (sphcouple.walls.wavemaker)."""
+"""Linear wave theory (sphcouple.waves) and the wavemakers' wall motions (sphcouple.walls.wavemaker)."""
 import math
 
 import numpy as np
@@ -6,7 +6,7 @@ import pytest
 from scipy.integrate import quad
 
 from sphcouple.walls.geometry2d import WallGeometry
-from sphcouple.walls.wavemaker import Piston
+from sphcouple.walls.wavemaker import Flap, Piston
 from sphcouple.waves import G, flap_height_per_stroke, paddle_signal, piston_height_per_stroke, wavenumber
 
 
@@ -95,3 +95,25 @@ def test_piston_moves_its_wall_and_shortens_the_floor():
     assert np.allclose(vel[floor, 0], 0.2 * (1.0 - x[floor])) and not vel[:, 1].any()
     with pytest.raises(ValueError, match="x_far"):
         Piston(geo, 0.0, lambda t: (0.0, 0.0))
+
+
+def test_flap_turns_its_wall_about_the_hinge():
+    """Hinged at the bed of an open tank [0, 1] x [0, 0.5]: the left wall's vertices turn rigidly about the hinge
+    (distances kept), the paddle's horizontal displacement at `height` is X, the velocities are the positions'
+    time derivative (central differences), the hinge and every other vertex stay."""
+    geo = WallGeometry().add_open_tank((0.0, 0.0), (1.0, 0.5), 0.1).finish()
+    signal = paddle_signal(0.1, 1.0)
+    flap = Flap(geo, (0.0, 0.0), 0.3, signal)
+    t, eps = 0.2, 1e-6
+    pos, vel = flap(t)
+    x, y = geo.vertices[:, 0], geo.vertices[:, 1]
+    paddle = (x < 1e-12) & (y > 1e-12)
+    assert np.allclose(np.linalg.norm(pos[paddle], axis=1), y[paddle], rtol=1e-14)
+    X = signal(t)[0]
+    top = np.argmax(np.where(paddle, y, -1.0))
+    assert pos[top, 0] / pos[top, 1] * 0.3 == pytest.approx(X, rel=1e-12)  # the paddle's line at height 0.3
+    fd = (flap(t + eps)[0] - flap(t - eps)[0]) / (2 * eps)
+    assert np.allclose(vel, fd, atol=1e-7)
+    assert np.array_equal(pos[~paddle], geo.vertices[~paddle]) and not vel[~paddle].any()
+    with pytest.raises(ValueError, match="above the hinge"):
+        Flap(geo, (0.5, 0.2), 0.3, signal)
