@@ -5,6 +5,8 @@ Each effect is a small component object holding its parameters and validating th
 """
 import math
 
+import numpy as np
+
 
 def _positive(owner, name, value, allow_zero=False):
     ok = isinstance(value, (int, float)) and math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
@@ -81,5 +83,33 @@ class ParticleShifting:
         return f"ParticleShifting(coefficient={self.coefficient:g}, R={self.R:g}, n={self.n})"
 
 
+class DampingZone:
+    """An absorbing zone (a numerical beach): dv/dt += -sigma(x) v, integrated exactly over each step,
+    v <- v exp(-sigma dt), after the step's last kick.
+
+    sigma = `rate` s^2 with s = (x_axis - start) / (end - start) clipped to [0, 1]: nothing before `start`, the full
+    rate (1/s) from `end` on, smooth in between, so that a wave entering it is damped rather than reflected by a
+    jump. `end` < `start` turns the zone the other way. `axis` (0 = x) is the coordinate it runs along.
+    """
+
+    def __init__(self, start, end, rate, axis=0):
+        start, end = float(start), float(end)
+        if not (math.isfinite(start) and math.isfinite(end) and start != end):
+            raise ValueError(f"DampingZone: start and end must be finite and differ, got {start!r}, {end!r}")
+        self.start, self.end = start, end
+        self.rate = _positive("DampingZone", "rate", rate)
+        if axis not in (0, 1, 2):
+            raise ValueError(f"DampingZone: axis must be 0, 1 or 2, got {axis!r}")
+        self.axis = int(axis)
+
+    def sigma(self, x):
+        """The damping rate (1/s) at coordinate x along the axis (a float or an array)."""
+        s = np.clip((np.asarray(x, dtype=float) - self.start) / (self.end - self.start), 0.0, 1.0)
+        return self.rate * s * s
+
+    def __repr__(self):
+        return f"DampingZone(start={self.start:g}, end={self.end:g}, rate={self.rate:g}, axis={self.axis})"
+
+
 EFFECTS = {"gravity": Gravity, "viscosity": LaminarViscosity, "density_diffusion": DensityDiffusion,
-           "shifting": ParticleShifting}
+           "shifting": ParticleShifting, "damping": DampingZone}

@@ -10,6 +10,7 @@ import numpy as np
 from .capacity import capacity, compact_rows, resize_rows
 from .cells import CellList, gather, gather_rows
 from .equations import particle_lattice_factor
+from .integrator import damp
 from .kernels import kernel_f
 from .rates import fluid_rates, particle_terms, shifting_displacement
 from .state import array_state, set_array_state
@@ -28,7 +29,8 @@ class FluidSystem:
     dx : particle spacing; h : smoothing length; kernel : a `kernels.Kernel`; eos : an EOS (e.g. `eos.Tait`).
     positions, velocities : (N, dim) arrays; densities, masses : (N,) arrays.
     periodic : length-dim booleans, with the box `periodic_lower`/`periodic_upper`.
-    gravity, viscosity, density_diffusion, shifting : effect components or None (absent = not computed).
+    gravity, viscosity, density_diffusion, shifting, damping : effect components or None (absent = not
+        computed).
     walls : a `walls.system.WallSystem` or None.
 
     Particle bookkeeping: `next_id` (the id the next added particle gets: ids are never reused),
@@ -39,11 +41,11 @@ class FluidSystem:
 
     def __init__(self, dim, dx, h, kernel, eos, positions, velocities, densities, masses,
                  periodic, periodic_lower, periodic_upper,
-                 gravity=None, viscosity=None, density_diffusion=None, shifting=None, walls=None):
+                 gravity=None, viscosity=None, density_diffusion=None, shifting=None, damping=None, walls=None):
         n = positions.shape[0]
         self.dim, self.dx, self.h, self.kernel, self.eos = dim, float(dx), float(h), kernel, eos
         self.gravity, self.viscosity = gravity, viscosity
-        self.density_diffusion, self.shifting = density_diffusion, shifting
+        self.density_diffusion, self.shifting, self.damping = density_diffusion, shifting, damping
         self.pos = np.zeros((n, 3))
         self.pos[:, :dim] = positions
         self.vel = np.zeros((n, 3))
@@ -204,6 +206,12 @@ class FluidSystem:
             (gather_rows if src.ndim == 2 else gather)(src, order, dst)
             setattr(self, name, dst)
             self._spare[name] = src
+
+    def apply_damping(self, dt):
+        """v <- v exp(-sigma(x) dt) in the damping zone (`effects.DampingZone`); no-op without the effect."""
+        z = self.damping
+        if z is not None:
+            damp(self.pos, self.vel, z.axis, z.start, 1.0 / (z.end - z.start), z.rate * dt)
 
     def apply_shifting(self):
         """Move particles by the shifting displacement (needs a fresh `sort`); no-op without the effect. The walls

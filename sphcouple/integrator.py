@@ -42,6 +42,20 @@ def advance(out, x, rate, dt):
 
 
 @njit(cache=True, parallel=True)
+def damp(pos, vel, axis, start, inv_length, rate_dt):
+    """v *= exp(-rate_dt s^2), s = (x_axis - start) inv_length clipped to [0, 1] (`effects.DampingZone`)."""
+    for i in prange(pos.shape[0]):
+        s = (pos[i, axis] - start) * inv_length
+        if s > 0.0:
+            if s > 1.0:
+                s = 1.0
+            f = math.exp(-rate_dt * s * s)
+            vel[i, 0] *= f
+            vel[i, 1] *= f
+            vel[i, 2] *= f
+
+
+@njit(cache=True, parallel=True)
 def drift(pos, vel, dt, periodic, lower, length):
     """r += dt v, then wrap r into the periodic box."""
     for i in prange(pos.shape[0]):
@@ -106,3 +120,4 @@ class KickDriftKick:
         advance(fluid.vel_pred, fluid.vel, fluid.acc, half)
         fluid.compute_acceleration(fluid.vel_pred, fluid.rho)
         fluid.v_max, fluid.a_max = kick_extremes(fluid.vel, fluid.acc, half)
+        fluid.apply_damping(dt)

@@ -38,7 +38,7 @@ class Scene:
     c0 : numerical speed of sound; default 10 * u_max (Monaghan 1994): give one of c0, u_max.
     gamma, p_back : Tait exponent (7) and background pressure (0).
     periodic : a `Box` whose faces are periodic, or None; `periodic_axes` restricts which axes (default all).
-    gravity, viscosity, density_diffusion, shifting : effect components (see `effects`) or None.
+    gravity, viscosity, density_diffusion, shifting, damping : effect components (see `effects`) or None.
     walls : a `walls.WallSystem` (boundary elements and vertex particles: segments of a `WallGeometry` in 2-D,
         triangles of a `SurfaceGeometry` in 3-D; inlets and outlets: its `open_boundaries`) or None.
     packing : a `packing.Packing` (relax the lattice next to the walls before the run; needs walls) or None.
@@ -52,7 +52,7 @@ class Scene:
 
     def __init__(self, dim, dx, *, h_over_dx=1.3, kernel="wendland_c2", rho0=1000.0, c0=None, u_max=None,
                  gamma=7.0, p_back=0.0, periodic=None, periodic_axes=None, gravity=None, viscosity=None,
-                 density_diffusion=None, shifting=None, walls=None, packing=None, coupling=None, time_step=None,
+                 density_diffusion=None, shifting=None, damping=None, walls=None, packing=None, coupling=None, time_step=None,
                  probes=None, domain=None, **unknown):
         if unknown:
             raise TypeError(f"unknown scene option(s) {sorted(unknown)}: effects are {sorted(EFFECTS)}; see "
@@ -91,12 +91,15 @@ class Scene:
         self.domain = domain
         self.effects = {}
         for name, value in (("gravity", gravity), ("viscosity", viscosity),
-                            ("density_diffusion", density_diffusion), ("shifting", shifting)):
+                            ("density_diffusion", density_diffusion), ("shifting", shifting),
+                            ("damping", damping)):
             if value is not None and not isinstance(value, EFFECTS[name]):
                 raise TypeError(f"{name} must be a {EFFECTS[name].__name__} (or None), got {value!r}")
             self.effects[name] = value
         if gravity is not None and len(gravity.g) != dim:
             raise ValueError(f"gravity has {len(gravity.g)} components but the scene is {dim}-D")
+        if damping is not None and damping.axis >= dim:
+            raise ValueError(f"the damping zone runs along axis {damping.axis}, but the scene is {dim}-D")
         if walls is not None:
             from .walls.system import WallSystem
             if not isinstance(walls, WallSystem):
