@@ -1,0 +1,147 @@
+"""Regular waves in a 2-D flume: a piston wavemaker at one end, a damping beach at the other.
+
+    python cases/wave_flume.py [--depth 0.5] [--period 1.6] [--wave-height 0.06] [--rows 20] [--t-end 24]
+
+Still water of `--depth` d at `--rows` particle rows (dx = d / (rows + 1/2)), in a tank `--length` wavelengths
+long (default 4.5) with walls 3 d high. The piston (`sphcouple.Piston`, the left wall; the floor shortens under
+the water) moves as X(t) = (S/2) r(t) sin(omega t), ramped over two periods (`waves.paddle_signal`), its stroke S
+from Biesel's transfer function for the target height H (`waves.piston_height_per_stroke`); the wavelength L from
+linear dispersion (`waves.wavenumber`). The last `--beach` wavelengths (default 1.5) are a damping zone,
+sigma = omega s^2 (`sphcouple.DampingZone`). Water: rho0 1000, nu 1e-6, c0 = 10 sqrt(g d), delta-SPH 0.1,
+hexagonal lattice packed against the walls.
+
+Probes: `t`, `umax`, the energies, and the water height at five gauges, `gXXX_h` at XXX/100 wavelengths from the
+paddle's rest position (50, 100, 125, 150, 200; `HeightGauge`, where the kernel support falls through 1/2).
+
+Metrics (summary.json), over the periods after the wave front (at the group velocity, after the ramp) has passed
+the farthest gauge by one period:
+- `wave_height_error`: the mean over the gauges at 1, 1.25 and 1.5 L of the first-harmonic height (least squares
+  at omega: 2 |a|) over H, less 1;
+- `incident_height_error`, `reflection_coefficient`: the incident and reflected first harmonics from the same
+  three gauges (least squares on I e^{ikx} + R e^{-ikx}, Mansard & Funke 1980), |I| / (H/2) - 1 and |R| / |I|;
+- `mass_error`: the largest mass balance error (`probes.MassBalance`; a closed tank: round-off);
+  `particles_lost`: particles outside the tank at the end (behind the paddle, beyond the far wall, under the floor).
+"""
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _water_column import G, RHO0, aligned, water_scene  # noqa: E402
+from sphcouple import DampingZone, HeightGauge, Piston, WallSystem  # noqa: E402
+from sphcouple.probes import Energies, MassBalance, MaxSpeed  # noqa: E402
+from sphcouple.runner import case_arguments, command_line, metric_text, positive, run_case, run_options  # noqa: E402
+from sphcouple.walls.geometry2d import WallGeometry  # noqa: E402
+from sphcouple.waves import paddle_signal, piston_height_per_stroke, wavenumber  # noqa: E402
+
+GAUGES = (50, 100, 125, 150, 200)       # hundredths of a wavelength from the paddle
+ANALYSED = ("g100", "g125", "g150")     # the gauges of the height and the reflection analysis
+MIN_ROWS = 8
+
+
+def wave(depth, period, height):
+    """(k, L, omega, stroke S) of the target wave."""
+    k = wavenumber(period, depth)
+    return k, 2.0 * math.pi / k, 2.0 * math.pi / period, height / piston_height_per_stroke(k * depth)
+
+
+def build(depth=0.5, period=1.6, height=0.06, rows=20, length=4.5, beach=1.5):
+    """(scene, geometry dict) of the flume."""
+    k, L, omega, stroke = wave(depth, period, height)
+    dx = depth / (rows + 0.5)
+    _, d = aligned(depth, dx)
+    W = length * L
+    geo = WallGeometry().add_open_tank((0.0, 0.0), (W, 3.0 * depth), dx).finish()
+    gauges = {f"g{g:03d}": g / 100 * L for g in GAUGES}
+    signal = paddle_signal(stroke, period, ramp=2.0 * period)
+    scene = water_scene(geo, dx, W - 0.5 * dx, d,
+                        [MaxSpeed(), Energies(), MassBalance(), HeightGauge(gauges, 0.0, 2.0 * depth)],
+                        u_max=math.sqrt(G * depth), damping=DampingZone(W - beach * L, W, rate=omega) if beach else None)
+    scene.walls = WallSystem(geo, motion=Piston(geo, W, signal))
+    return scene, dict(k=k, L=L, omega=omega, stroke=stroke, dx=dx, depth=d, W=W, gauges=gauges, period=period,
+                       height=height, signal=signal)
+
+
+def first_harmonics(t, eta, omega):
+    """Complex amplitude Z (eta ~ Re[Z e^{-i omega t}] + mean) of each column of eta (samples, gauges), least
+    squares over the samples."""
+    A = np.column_stack([np.cos(omega * t), np.sin(omega * t), np.ones_like(t)])
+    coef = np.linalg.lstsq(A, eta, rcond=None)[0]
+    return coef[0] + 1j * coef[1]
+
+
+def incident_reflected(Z, x, k):
+    """(I, R) with Z_j = I e^{i k x_j} + R e^{-i k x_j} in the least-squares sense (Mansard & Funke 1980)."""
+    M = np.column_stack([np.exp(1j * k * x), np.exp(-1j * k * x)])
+    return np.linalg.lstsq(M, Z, rcond=None)[0]
+
+
+def analysis_start(geom):
+    """The time from which the gauges see the developed wave: the ramp (2 periods), the front's travel to the
+    farthest analysed gauge at the group velocity, and one period more."""
+    kd = geom["k"] * geom["depth"]
+    c_group = 0.5 * geom["L"] / geom["period"] * (1.0 + 2.0 * kd / math.sinh(2.0 * kd))
+    far = max(geom["gauges"][g] for g in ANALYSED)
+    return 3.0 * geom["period"] + far / c_group
+
+
+def metrics(sim, geom):
+    """The metrics of the module docstring."""
+    h = {key: np.asarray(v, dtype=float) for key, v in sim.probe_history.items()}
+    t = h["t"]
+    late = t >= analysis_start(geom)
+    x, y = sim.positions[:, 0], sim.positions[:, 1]
+    lost = int(np.count_nonzero((x > geom["W"]) | (y < 0.0) | (x < geom["signal"](sim.t)[0])))
+    mass = np.abs(h["mass_balance_error"]).max() if "mass_balance_error" in h else 0.0
+    out = {"analysed_from": float(analysis_start(geom)), "samples_analysed": int(late.sum()),
+           "mass_error": float(mass), "particles_lost": lost}
+    if late.sum() < 8:
+        return dict(out, wave_height_error=float("nan"), incident_height_error=float("nan"),
+                    reflection_coefficient=float("nan"))
+    eta = np.column_stack([h[f"{g}_h"][late] - geom["depth"] for g in ANALYSED])
+    Z = first_harmonics(t[late], eta, geom["omega"])
+    I, R = incident_reflected(Z, np.array([geom["gauges"][g] for g in ANALYSED]), geom["k"])
+    H = geom["height"]
+    return dict(out, wave_height_error=float(np.mean(2.0 * np.abs(Z)) / H - 1.0),
+                incident_height_error=float(2.0 * abs(I) / H - 1.0), reflection_coefficient=float(abs(R) / abs(I)),
+                **{f"{g}_height": float(2.0 * abs(z)) for g, z in zip(ANALYSED, Z)})
+
+
+def main(argv=None):
+    parser = case_arguments(__doc__.splitlines()[0], name="wave_flume", t_end=24.0)
+    parser.add_argument("--depth", type=positive, default=0.5, help="still-water depth d, m (default 0.5)")
+    parser.add_argument("--period", type=positive, default=1.6, help="wave period, s (default 1.6: kd 1.02)")
+    parser.add_argument("--wave-height", type=positive, default=0.06, help="target wave height H, m (default 0.06)")
+    parser.add_argument("--rows", type=int, default=20, help="particle rows over the depth (default 20)")
+    parser.add_argument("--length", type=positive, default=4.5, help="tank length in wavelengths (default 4.5)")
+    parser.add_argument("--beach", type=float, default=1.5,
+                        help="damping zone at the far end, in wavelengths (default 1.5; 0: none)")
+    a = parser.parse_args(argv)
+    if a.rows < MIN_ROWS:
+        parser.error(f"--rows {a.rows} is too few: the wave needs at least {MIN_ROWS} rows over the depth")
+    if not 0.0 <= a.beach < a.length - 2.0:
+        parser.error(f"--beach {a.beach:g} must leave the gauges (out to 2 wavelengths) outside it: "
+                     f"use 0 <= --beach < --length - 2 = {a.length - 2:g}")
+    scene, geom = build(a.depth, a.period, a.wave_height, a.rows, a.length, a.beach)
+    sim = scene.build()
+    params = dict(scene.describe(), depth=a.depth, period=a.period, wave_height=a.wave_height, rows=a.rows,
+                  length_wavelengths=a.length, beach_wavelengths=a.beach, wavelength=geom["L"],
+                  kd=geom["k"] * geom["depth"], stroke=geom["stroke"], gauges=geom["gauges"])
+    summary = run_case(sim, **run_options(a), case="wave_flume", parameters=params,
+                       probe_every=a.probe_every or a.period / 40, snapshot_every=a.snapshot_every or a.t_end / 8,
+                       metrics=lambda s: metrics(s, geom))
+    if summary["status"] == "complete":
+        m = summary["metrics"]
+        print(f"wave_flume kd={geom['k'] * geom['depth']:.2f} rows={a.rows}: height error "
+              f"{metric_text(m['wave_height_error'], '+.1f', 100)}%, incident "
+              f"{metric_text(m['incident_height_error'], '+.1f', 100)}%, K_R "
+              f"{metric_text(m['reflection_coefficient'], '.3f')}, mass {m['mass_error']:.1e}, lost "
+              f"{m['particles_lost']}, steps {summary['steps']}, wall {summary['wall_seconds']:.0f} s -> {a.out}")
+    return summary
+
+
+if __name__ == "__main__":
+    command_line(main)
