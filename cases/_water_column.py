@@ -17,7 +17,8 @@ def aligned(length, dx):
 
 
 def water_scene(geometry, dx, width, height, probes, u_max, nu=1e-6, delta=0.1, h_over_dx=1.3, packing="default",
-                lattice=None, lower=None, coupling=None, periodic=None, periodic_axes=None, damping=None):
+                lattice=None, lower=None, coupling=None, periodic=None, periodic_axes=None, damping=None,
+                motion=None):
     """Scene of the water block [dx/2, width] x [dx/2, height] (rows from dx; `width`, `height` from `aligned`;
     `lower` replaces the corner (dx/2, dx/2)) at rest with p = rho0 g (height - y), gravity, laminar viscosity nu,
     delta-SPH (None if delta is 0), the walls of `geometry` (finished), c0 = 10 u_max and an optional structure
@@ -26,7 +27,7 @@ def water_scene(geometry, dx, width, height, probes, u_max, nu=1e-6, delta=0.1, 
     on the cubic lattice, tests/test_interface_3d.py), packed against the walls (`sphcouple.packing.Packing()`
     unless `packing` says otherwise). In 3-D (`geometry.dim`)
     `width` is (x, y) of the block's upper corner and the vertical is z. `periodic`, `periodic_axes`, `damping` (a
-    `DampingZone`): as `Scene`'s."""
+    `DampingZone`): as `Scene`'s; `motion`: the walls' prescribed motion (`WallSystem`'s)."""
     dim = geometry.dim
     if lattice is None:
         lattice = "hexagonal" if dim == 2 else "square"
@@ -35,7 +36,8 @@ def water_scene(geometry, dx, width, height, probes, u_max, nu=1e-6, delta=0.1, 
     gravity = (0.0, -G) if dim == 2 else (0.0, 0.0, -G)
     scene = Scene(dim, dx, h_over_dx=h_over_dx, rho0=RHO0, u_max=u_max,
                   gravity=Gravity(gravity), viscosity=LaminarViscosity(nu),
-                  density_diffusion=DensityDiffusion(delta) if delta else None, walls=WallSystem(geometry),
+                  density_diffusion=DensityDiffusion(delta) if delta else None,
+                  walls=WallSystem(geometry, motion=motion),
                   packing=packing, coupling=coupling, probes=probes, periodic=periodic, periodic_axes=periodic_axes,
                   damping=damping)
     upper = (width, height) if dim == 2 else (*width, height)

@@ -226,7 +226,8 @@ def main(argv=None):
     scene, link = build(a.dx, coupling=a.coupling, window=a.window, relaxation=a.relaxation,
                         density_factor=a.density_factor, clearance=a.clearance, rho_inf=a.rho_inf,
                         plane=a.plane, tank_height=a.tank_height, reuse_windows=a.reuse_windows,
-                        iqn_filter=a.iqn_filter, tolerance=a.tolerance, stiffness_factor=a.gate_E / GATE_E, gate_cells=tuple(a.gate_cells))
+                        iqn_filter=a.iqn_filter, tolerance=a.tolerance, stiffness_factor=a.gate_E / GATE_E,
+                        gate_cells=tuple(a.gate_cells))
     sim = scene.build()
     params = dict(scene.describe(), water=[WATER_WIDTH, WATER_HEIGHT], rho_water=RHO0, g=G,
                   tank=[TANK_LENGTH, a.tank_height],

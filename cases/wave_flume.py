@@ -30,8 +30,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _water_column import G, RHO0, aligned, water_scene  # noqa: E402
-from sphcouple import DampingZone, HeightGauge, Piston, WallSystem  # noqa: E402
+from _water_column import G, aligned, water_scene  # noqa: E402
+from sphcouple import DampingZone, HeightGauge, Piston  # noqa: E402
 from sphcouple.probes import Energies, MassBalance, MaxSpeed  # noqa: E402
 from sphcouple.runner import case_arguments, command_line, metric_text, positive, run_case, run_options  # noqa: E402
 from sphcouple.walls.geometry2d import WallGeometry  # noqa: E402
@@ -59,8 +59,8 @@ def build(depth=0.5, period=1.6, height=0.06, rows=20, length=4.5, beach=1.5):
     signal = paddle_signal(stroke, period, ramp=2.0 * period)
     scene = water_scene(geo, dx, W - 0.5 * dx, d,
                         [MaxSpeed(), Energies(), MassBalance(), HeightGauge(gauges, 0.0, 2.0 * depth)],
-                        u_max=math.sqrt(G * depth), damping=DampingZone(W - beach * L, W, rate=omega) if beach else None)
-    scene.walls = WallSystem(geo, motion=Piston(geo, W, signal))
+                        u_max=math.sqrt(G * depth), motion=Piston(geo, W, signal),
+                        damping=DampingZone(W - beach * L, W, rate=omega) if beach else None)
     return scene, dict(k=k, L=L, omega=omega, stroke=stroke, dx=dx, depth=d, W=W, gauges=gauges, period=period,
                        height=height, signal=signal)
 
@@ -91,13 +91,12 @@ def analysis_start(geom):
 def metrics(sim, geom):
     """The metrics of the module docstring."""
     h = {key: np.asarray(v, dtype=float) for key, v in sim.probe_history.items()}
-    t = h["t"]
-    late = t >= analysis_start(geom)
+    t, start = h["t"], analysis_start(geom)
+    late = t >= start
     x, y = sim.positions[:, 0], sim.positions[:, 1]
     lost = int(np.count_nonzero((x > geom["W"]) | (y < 0.0) | (x < geom["signal"](sim.t)[0])))
-    mass = np.abs(h["mass_balance_error"]).max() if "mass_balance_error" in h else 0.0
-    out = {"analysed_from": float(analysis_start(geom)), "samples_analysed": int(late.sum()),
-           "mass_error": float(mass), "particles_lost": lost}
+    out = {"analysed_from": float(start), "samples_analysed": int(late.sum()),
+           "mass_error": float(np.abs(h["mass_balance_error"]).max()), "particles_lost": lost}
     if late.sum() < 8:
         return dict(out, wave_height_error=float("nan"), incident_height_error=float("nan"),
                     reflection_coefficient=float("nan"))

@@ -28,6 +28,7 @@ from .walls.system import WallSystem
 from .walls.wavemaker import Flap, Piston
 
 __version__ = "0.1.0"
-__all__ = ["Scene", "Simulation", "Box", "Gravity", "LaminarViscosity", "DensityDiffusion", "ParticleShifting", "DampingZone",
-           "Tait", "WendlandC2", "WendlandC4", "CubicSpline", "TimeStepControl", "WallGeometry", "WallSystem",
-           "OpenBoundary", "Piston", "Flap", "SurfaceGeometry", "Packing", "interpolate", "PointProbe", "HeightGauge", "__version__"]
+__all__ = ["Scene", "Simulation", "Box", "Gravity", "LaminarViscosity", "DensityDiffusion", "ParticleShifting",
+           "DampingZone", "Tait", "WendlandC2", "WendlandC4", "CubicSpline", "TimeStepControl", "WallGeometry",
+           "WallSystem", "OpenBoundary", "Piston", "Flap", "SurfaceGeometry", "Packing", "interpolate", "PointProbe",
+           "HeightGauge", "__version__"]

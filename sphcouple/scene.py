@@ -52,8 +52,8 @@ class Scene:
 
     def __init__(self, dim, dx, *, h_over_dx=1.3, kernel="wendland_c2", rho0=1000.0, c0=None, u_max=None,
                  gamma=7.0, p_back=0.0, periodic=None, periodic_axes=None, gravity=None, viscosity=None,
-                 density_diffusion=None, shifting=None, damping=None, walls=None, packing=None, coupling=None, time_step=None,
-                 probes=None, domain=None, **unknown):
+                 density_diffusion=None, shifting=None, damping=None, walls=None, packing=None, coupling=None,
+                 time_step=None, probes=None, domain=None, **unknown):
         if unknown:
             raise TypeError(f"unknown scene option(s) {sorted(unknown)}: effects are {sorted(EFFECTS)}; see "
                             f"help(Scene) for the other options")

@@ -34,7 +34,6 @@ from _water_column import G, RHO0, aligned, water_scene  # noqa: E402
 from sphcouple.guards import blow_up_reason  # noqa: E402
 from sphcouple.probes import Energies, MaxSpeed  # noqa: E402
 from sphcouple.walls.geometry2d import WallGeometry  # noqa: E402
-from sphcouple.walls.system import WallSystem  # noqa: E402
 from sphcouple.walls.wavemaker import Flap, Piston  # noqa: E402
 from sphcouple.waves import paddle_signal  # noqa: E402
 
@@ -161,8 +160,8 @@ def run_piston(dx):
     W = 0.5
     geo = WallGeometry().add_open_tank((0.0, 0.0), (W, 4 * H), dx).finish()
     displacement = piston_displacement(U, ramp)
-    scene = water_scene(geo, dx, W - 0.5 * dx, H, [MaxSpeed(), Energies()], u_max=2 * U)
-    scene.walls = WallSystem(geo, motion=Piston(geo, W, displacement))
+    scene = water_scene(geo, dx, W - 0.5 * dx, H, [MaxSpeed(), Energies()], u_max=2 * U,
+                        motion=Piston(geo, W, displacement))
 
     def piston(t):
         return displacement(t)[0]
@@ -223,10 +222,9 @@ def test_flap_wavemaker_energy_bounded_by_its_work():
     W = 1.0
     geo = WallGeometry().add_open_tank((0.0, 0.0), (W, 4 * H), dx).finish()
     stroke = paddle_signal(0.1, T, ramp=T)
-    scene = water_scene(geo, dx, W - 0.5 * dx, H, [MaxSpeed(), Energies()], u_max=math.sqrt(G * H))
-    scene.walls = WallSystem(geo, motion=Flap(geo, (0.0, 0.0), H, stroke))
-    sim = scene.build()
     flap = Flap(geo, (0.0, 0.0), H, stroke)
+    scene = water_scene(geo, dx, W - 0.5 * dx, H, [MaxSpeed(), Energies()], u_max=math.sqrt(G * H), motion=flap)
+    sim = scene.build()
 
     def inside(s):  # right of the paddle's line, inside the tank
         x, y = s.positions[:, 0], s.positions[:, 1]
@@ -244,7 +242,8 @@ def test_flap_wavemaker_energy_bounded_by_its_work():
 def test_light_gate_implicit_coupling_converges():
     """The flexible gate at a tenth of its density (cases/flexible_gate.py, dx = 4 mm, no packing, implicit IQN-ILS
     coupling: the added-mass case an explicit scheme cannot run) for 0.03 s: every window converges (residual
-    below the scheme's tolerance, 1e-2 of the window's motion, scheme log says converged), no fluid particle inside the gate, no blow-up,
+    below the scheme's tolerance, 1e-2 of the window's motion, scheme log says converged), no fluid particle
+    inside the gate, no blow-up,
     every particle in the tank, and the interface balances as in test_interface_coupling (nodal loads = mean F_s
     = -force on the fluid to 1e-12 of the force scale)."""
     scene, link = flexible_gate.build(0.004, density_factor=0.1, packing=None)
