@@ -18,7 +18,7 @@ def aligned(length, dx):
 
 def water_scene(geometry, dx, width, height, probes, u_max, nu=1e-6, delta=0.1, h_over_dx=1.3, packing="default",
                 lattice=None, lower=None, coupling=None, periodic=None, periodic_axes=None, damping=None,
-                motion=None, velocity=None):
+                motion=None, velocity=None, exclude=None):
     """Scene of the water block [dx/2, width] x [dx/2, height] (rows from dx; `width`, `height` from `aligned`;
     `lower` replaces the corner (dx/2, dx/2)) at rest with p = rho0 g (height - y), gravity, laminar viscosity nu,
     delta-SPH (None if delta is 0), the walls of `geometry` (finished), c0 = 10 u_max and an optional structure
@@ -28,7 +28,8 @@ def water_scene(geometry, dx, width, height, probes, u_max, nu=1e-6, delta=0.1, 
     unless `packing` says otherwise). In 3-D (`geometry.dim`)
     `width` is (x, y) of the block's upper corner and the vertical is z. `periodic`, `periodic_axes`, `damping` (a
     `DampingZone`): as `Scene`'s; `motion`: the walls' prescribed motion (`WallSystem`'s); `velocity`: the block's
-    initial velocity (`Scene.add_fluid`'s; None: at rest)."""
+    initial velocity (`Scene.add_fluid`'s; None: at rest); `exclude`: lattice points to leave out (an obstacle in
+    the block, `Scene.add_fluid`'s)."""
     dim = geometry.dim
     if lattice is None:
         lattice = "hexagonal" if dim == 2 else "square"
@@ -43,5 +44,6 @@ def water_scene(geometry, dx, width, height, probes, u_max, nu=1e-6, delta=0.1, 
                   damping=damping)
     upper = (width, height) if dim == 2 else (*width, height)
     scene.add_fluid(Box(lower if lower is not None else (0.5 * dx,) * dim, upper),
-                    velocity=velocity, pressure=lambda x: RHO0 * G * (height - x[:, -1]), lattice=lattice)
+                    velocity=velocity, pressure=lambda x: RHO0 * G * (height - x[:, -1]), lattice=lattice,
+                    exclude=exclude)
     return scene

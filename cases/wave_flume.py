@@ -42,6 +42,7 @@ from sphcouple import DampingZone, HeightGauge, Piston  # noqa: E402
 from sphcouple.probes import Energies, MassBalance, MaxSpeed  # noqa: E402
 from sphcouple.runner import case_arguments, command_line, metric_text, positive, run_case, run_options  # noqa: E402
 from sphcouple.walls.geometry2d import WallGeometry  # noqa: E402
+from sphcouple.wave_analysis import harmonics, incident_reflected  # noqa: E402
 from sphcouple.waves import (URSELL_LIMIT, paddle_signal, piston_height_per_stroke,  # noqa: E402
                              piston_second_order_amplitude, ursell_number, wavenumber)
 
@@ -72,22 +73,6 @@ def build(depth=0.5, period=1.6, height=0.06, rows=14, length=4.5, beach=1.5, h_
                         damping=DampingZone(W - beach * L, W, rate=omega) if beach else None)
     return scene, dict(k=k, L=L, omega=omega, stroke=stroke, second_harmonic=second, dx=dx, depth=d, W=W,
                        gauges=gauges, period=period, height=height, signal=signal)
-
-
-def harmonics(t, eta, omega, count=2):
-    """Complex amplitudes Z[n - 1] (eta ~ sum_n Re[Z_n e^{-i n omega t}] + mean, n = 1..count) of each column of
-    eta (samples, gauges), least squares over the samples."""
-    n = np.arange(1, count + 1)
-    phase = omega * np.outer(t, n)
-    A = np.column_stack([np.cos(phase), np.sin(phase), np.ones_like(t)])
-    coef = np.linalg.lstsq(A, eta, rcond=None)[0]
-    return coef[:count] + 1j * coef[count:2 * count]
-
-
-def incident_reflected(Z, x, k):
-    """(I, R) with Z_j = I e^{i k x_j} + R e^{-i k x_j} in the least-squares sense (Mansard & Funke 1980)."""
-    M = np.column_stack([np.exp(1j * k * x), np.exp(-1j * k * x)])
-    return np.linalg.lstsq(M, Z, rcond=None)[0]
 
 
 def analysis_start(geom):

@@ -22,7 +22,7 @@ coupling window [t0, t1]:
 Balance per window (`sample`, probes.csv; * = x, y[, z]): `fluid_force_*` (sum of the mean F_s of the structure's
 elements: what the fluid puts on the structure), `mesh_load_*` (sum of the nodal loads the mesh received),
 `wall_force_on_fluid_*` (the force of the structure's elements on the fluid, measured from the fluid's momentum:
-dP/dt - M g + (mean F_s of the other walls)), `moment_fluid` (of the mean F_s at their sub-elements' mean points)
+dP/dt - M g + (mean F_s of the other walls), the momentum a damping zone took out left aside), `moment_fluid` (of the mean F_s at their sub-elements' mean points)
 and `moment_mesh` (of the nodal loads at the nodes), both about the clamp and in the window-end configuration (2-D:
 the z moment; 3-D: the vector, `moment_fluid_x`, ..., `moment_mesh_z`),
 `power_fluid` (the window's sum over fluid steps of each element's impulse times its path velocity at the step's
@@ -151,8 +151,6 @@ class StructureCoupling:
         # the mesh solves are small: BLAS threads would only spin after each one and take the cores from Numba's
         # parallel loops (measured: the 2-thread coupled step 2.5 times slower at 15k particles); one BLAS thread
         self._blas_limit = threadpool_limits(1, user_api="blas")
-        if walls.motion is not None:
-            raise ValueError("the walls already have a prescribed motion; the coupling sets the structure's")
         geo, d = walls.geometry, self.dim
         if geo.dim != d:
             raise ValueError(f"{geo.dim}-D walls for a {d}-D structure")
@@ -169,6 +167,7 @@ class StructureCoupling:
         self._corners = geo.elements[self._elements]                       # (E, d) vertex indices
         self._pos_buf, self._vel_buf = geo.vertices.copy(), np.zeros_like(geo.vertices)
         self._flat = self._vertices.ravel()
+        self._others_motion = _check_others_motion(walls.motion, self._flat, geo.vertices, sim.t)
         walls.motion = self._motion
         self._map.apply_forces(walls.force[self._elements, :d])
         self.integrator.initialise()
@@ -186,11 +185,14 @@ class StructureCoupling:
 
     def _motion(self, t):
         """Vertex positions and velocities at time t (`WallSystem.motion`): the structure's vertex particles on
-        their path over the window (`path`), the other vertices at rest (buffers reused: the walls copy them)."""
+        their path over the window (`path`), the other vertices at rest or where the walls' own motion puts them
+        (a wavemaker beside the structure; buffers reused: the walls copy them)."""
         dt = self.window
         tau = (t - self._t0) / dt
         (p0, v0), (p1, v1) = self._start, self._end
         pos, vel = self._pos_buf, self._vel_buf
+        if self._others_motion is not None:
+            pos[:], vel[:] = self._others_motion(t)
         if self.path == "linear":
             pos[self._flat] = p0 + tau * (p1 - p0)
             vel[self._flat] = (p1 - p0) / dt
@@ -255,7 +257,7 @@ class StructureCoupling:
         self._start = self._split_state(s.u, s.v)
         x = self._predict()
         saved = sim.save_state() if self.implicit else None
-        p0 = sim.fluid.momentum().copy()  # every iteration starts from this state
+        p0 = sim.fluid.momentum() - sim.fluid.damping_impulse[:self.dim]  # every iteration starts from this state
         self.scheme.begin_window(x)
         while True:
             if saved is not None and self.scheme.iterations > 0:
@@ -282,7 +284,8 @@ class StructureCoupling:
         self._passes_max = max(self._passes_max, self.scheme.iterations)
         d = self.dim
         g = np.asarray(sim.fluid.gravity.vector())[:d] if sim.fluid.gravity is not None else np.zeros(d)
-        on_fluid = (sim.fluid.momentum()[:d] - p0[:d]) / elapsed - sim.fluid.mass.sum() * g
+        p1 = sim.fluid.momentum()[:d] - sim.fluid.damping_impulse[:d]
+        on_fluid = (p1 - p0[:d]) / elapsed - sim.fluid.mass.sum() * g
         on_fluid += acc.others / elapsed
         self.record = self._balance(sim, mean_force, on_fluid, acc.work / elapsed, u0, self.scheme.iterations,
                                     self.scheme.residual_history[-1])
@@ -466,3 +469,24 @@ def _surface_in_walls(wetted, name, geo, tol):
         raise ValueError(f"the walls' mesh boundary {name!r} lies up to {dist.max():.3g} from the wetted boundary "
                          f"{wetted.name!r} of this structure's mesh: {hint}")
     return fw.vertices, elements, layout
+
+
+def _check_others_motion(motion, structure_vertices, rest, t0):
+    """The walls' own motion (None: fixed walls), which the coupling keeps for the vertices off the structure;
+    ValueError if it moves the structure's vertices (they are the coupling's) or slides elements (a third return
+    value: `walls.motion.SlidingWalls`)."""
+    if motion is None:
+        return None
+    out = motion(t0)
+    if len(out) != 2:
+        raise ValueError("the walls' motion gives element velocities (sliding walls): a structure coupling can "
+                         "only run beside a motion of the vertex particles (positions, velocities)")
+    pos, vel = (np.asarray(a, dtype=float) for a in out)
+    pos, vel = pos.reshape(rest.shape), vel.reshape(rest.shape)
+    i = structure_vertices
+    scale = float(np.abs(rest).max()) or 1.0
+    if np.abs(pos[i] - rest[i]).max() > 1e-9 * scale or np.abs(vel[i]).max() > 0.0:
+        raise ValueError("the walls' prescribed motion moves the structure's vertex particles; the coupling sets "
+                         "them: keep the prescribed motion off the structure (a Piston's x_far before it)")
+    return motion
+

@@ -46,6 +46,7 @@ class FluidSystem:
         self.dim, self.dx, self.h, self.kernel, self.eos = dim, float(dx), float(h), kernel, eos
         self.gravity, self.viscosity = gravity, viscosity
         self.density_diffusion, self.shifting, self.damping = density_diffusion, shifting, damping
+        self.damping_impulse = np.zeros(3)  # the momentum the damping zone has taken out since the start
         self.pos = np.zeros((n, 3))
         self.pos[:, :dim] = positions
         self.vel = np.zeros((n, 3))
@@ -208,10 +209,14 @@ class FluidSystem:
             self._spare[name] = src
 
     def apply_damping(self, dt):
-        """v <- v exp(-sigma(x) dt) in the damping zone (`effects.DampingZone`); no-op without the effect."""
+        """v <- v exp(-sigma(x) dt) in the damping zone (`effects.DampingZone`); no-op without the effect. The
+        momentum it takes out adds to `damping_impulse` (a force on the fluid that is not a wall's: the structure
+        coupling's balance leaves it out)."""
         z = self.damping
         if z is not None:
+            before = self.momentum()
             damp(self.pos, self.vel, z.axis, z.start, 1.0 / (z.end - z.start), z.rate * dt)
+            self.damping_impulse[:self.dim] += self.momentum() - before
 
     def apply_shifting(self):
         """Move particles by the shifting displacement (needs a fresh `sort`); no-op without the effect. The walls

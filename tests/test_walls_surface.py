@@ -116,6 +116,76 @@ def test_pile_foot_on_the_floor_is_not_a_free_edge():
     assert np.all(segments[~pile, :, 2] == 1.0)
 
 
+def _pile_foot(dx, radius=0.2, centre=(1.0, 0.5)):
+    """A pile's wall (`add_cylinder`) and its foot's rim, the vertices at z = 0 in angular order."""
+    pile = SurfaceGeometry().add_cylinder(centre, radius, 0.0, 1.0, dx, name="pile").finish()
+    foot = pile.vertices[np.abs(pile.vertices[:, 2]) < 1e-12]
+    return foot[np.argsort(np.arctan2(foot[:, 1] - centre[1], foot[:, 0] - centre[0]))]
+
+
+def test_a_floor_with_a_hole_is_the_rectangle_less_the_polygon():
+    """add_rectangle(holes=) round a pile's foot: its area is the rectangle's less the rim polygon's to 1e-12, no
+    element lies inside the rim, every rim chord is an element edge, every edge <= dx, the normals are +z; a pile
+    standing in the hole closes the foot (the pile's rim is no free edge)."""
+    dx = 0.1
+    rim = _pile_foot(dx)
+    g = SurfaceGeometry().add_rectangle((0, 0, 0), (3, 0, 0), (0, 1, 0), dx, name="floor", holes=[rim]).finish()
+    x, y = rim[:, 0] - 1.0, rim[:, 1] - 0.5
+    polygon = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    assert g.areas.sum() == pytest.approx(3.0 - polygon, rel=1e-12)
+    assert np.all(np.hypot(g.centres[:, 0] - 1.0, g.centres[:, 1] - 0.5) > 0.2 * math.cos(math.pi / len(rim)))
+    corners = g.corners()
+    assert np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).max() <= dx * (1 + 1e-12)
+    assert np.allclose(g.normals, (0, 0, 1))
+    edges = {tuple(sorted((tuple(np.round(a, 12)), tuple(np.round(b, 12))))) for c in corners
+             for a, b in ((c[0], c[1]), (c[1], c[2]), (c[2], c[0]))}
+    assert all(tuple(sorted((tuple(np.round(a, 12)), tuple(np.round(b, 12))))) in edges
+               for a, b in zip(rim, np.roll(rim, -1, axis=0)))
+    both = (SurfaceGeometry().add_rectangle((0, 0, 0), (3, 0, 0), (0, 1, 0), dx, name="floor", holes=[rim])
+            .add_cylinder((1.0, 0.5), 0.2, 0.0, 1.0, dx, name="pile").finish())
+    segments, names = both.open_edges()
+    assert np.all(segments[np.array(names) == "pile", :, 2] == 1.0)
+
+
+def test_gamma_at_a_column_foot_is_that_of_a_right_angle_edge():
+    """A square column 0.6 wide standing in a hole of the floor (dx 0.1, h 0.13): at its faces' feet, more than 2h
+    from its corners, gamma is 1/4 (the fluid outside the face and above the floor) to 1e-8 (measured: 3e-16 at
+    a vertex, 3e-9 inside an element's edge); with the floor running on under the column, the column's inside is
+    counted twice there and gamma comes out 0.074 instead (checked: below 0.2)."""
+    from sphcouple.walls import gamma3d as g3
+
+    dx, h, lo, hi = 0.1, 0.13, 0.7, 1.3
+    t = np.linspace(0.0, 1.0, 7)[:-1]
+    square = [(lo, lo), (hi, lo), (hi, hi), (lo, hi), (lo, lo)]
+    rim = np.array([(x0 + f * (x1 - x0), y0 + f * (y1 - y0), 0.0)
+                    for (x0, y0), (x1, y1) in zip(square[:-1], square[1:]) for f in t])
+    feet = np.array([(1.0, lo, 0.0), (hi, 1.0, 0.0), (0.95, hi, 0.0), (lo, 1.05, 0.0)])
+    ez = np.array([0.0, 0.0, 1.0])
+    for holes, check in (([rim], lambda g: np.abs(g - 0.25).max() <= 1e-8), ((), lambda g: np.all(g < 0.2))):
+        geo = SurfaceGeometry().add_rectangle((0, 0, 0), (2, 0, 0), (0, 2, 0), dx, name="floor", holes=holes)
+        for (x0, y0), (x1, y1) in zip(square[:-1], square[1:]):  # faces with the fluid outside
+            geo.add_rectangle((x0, y0, 0.0), (x1 - x0, y1 - y0, 0.0), ez, dx, name="column")
+        geo.finish()
+        gamma = g3.gamma("wendland_c2", h, feet, geo.corners(), geo.normals)
+        assert check(gamma), (len(holes), gamma)
+
+
+def test_holes_that_do_not_fit_are_refused():
+    rim = _pile_foot(0.1)
+    floor = SurfaceGeometry()
+    with pytest.raises(ValueError, match="must lie in the rectangle"):
+        floor.add_rectangle((0, 0, 0), (3, 0, 0), (0, 1, 0), 0.1, holes=[rim + (0, 0, 0.01)])
+    with pytest.raises(ValueError, match="must lie in the rectangle"):
+        floor.add_rectangle((0, 0, 0), (3, 0, 0), (0, 1, 0), 0.1, holes=[rim + (2.0, 0, 0)])
+    with pytest.raises(ValueError, match="closed polygon"):
+        floor.add_rectangle((0, 0, 0), (3, 0, 0), (0, 1, 0), 0.1, holes=[rim[:2]])
+    a = math.pi * np.arange(10) / 5
+    star = np.column_stack([1 + np.where(np.arange(10) % 2, 0.1, 0.4) * np.cos(a),
+                            0.5 + np.where(np.arange(10) % 2, 0.1, 0.4) * np.sin(a), 0 * a])
+    with pytest.raises(ValueError, match="10 edges of a hole's rim are not kept by the floor's triangulation"):
+        floor.add_rectangle((0, 0, 0), (3, 0, 0), (0, 1, 0), 0.1, holes=[star])
+
+
 # --- refinement of any triangulation ---------------------------------------------------------------------------
 TET_POINTS = np.array([[0, 0, 0], [1.3, 0.1, 0], [0.2, 1.1, 0.1], [0.3, 0.4, 1.7]])
 TET = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])  # normals outwards

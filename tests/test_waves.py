@@ -7,6 +7,7 @@ from scipy.integrate import quad
 
 from sphcouple.walls.geometry2d import WallGeometry
 from sphcouple.walls.wavemaker import Flap, Piston
+from sphcouple.wave_analysis import harmonics, incident_reflected, morison_amplitude
 from sphcouple.waves import (G, flap_height_per_stroke, paddle_signal, piston_height_per_stroke,
                              piston_second_order_amplitude, ursell_number, wavenumber)
 
@@ -146,19 +147,18 @@ def _case(name):
 
 
 def test_flume_analysis_separates_incident_and_reflected_waves():
-    """cases/wave_flume.py's analysis on synthetic gauges: an incident wave of height 0.06 and a reflected one of
-    0.009 (K_R 0.15) at three gauges 0.25 L apart, with a bound second harmonic of height 0.008 and a mean set-down,
-    give back both heights and the second harmonic's to 1e-12."""
-    wave_flume = _case("wave_flume")
+    """The flume's analysis (sphcouple.wave_analysis) on synthetic gauges: an incident wave of height 0.06 and a
+    reflected one of 0.009 (K_R 0.15) at three gauges 0.25 L apart, with a bound second harmonic of height 0.008
+    and a mean set-down, give back both heights and the second harmonic's to 1e-12."""
     period, L = 1.6, 3.1
     k, omega = 2 * math.pi / L, 2 * math.pi / period
     t = np.linspace(10.0, 20.0, 401)
     x = np.array([1.0, 1.25, 1.5]) * L
     eta = (0.03 * np.cos(k * x - omega * t[:, None] + 0.3) + 0.0045 * np.cos(k * x + omega * t[:, None] + 1.1)
            + 0.004 * np.cos(2 * (k * x - omega * t[:, None]) + 0.5) - 0.001)
-    Z, Z2 = wave_flume.harmonics(t, eta, omega)
+    Z, Z2 = harmonics(t, eta, omega)
     assert np.allclose(2 * abs(Z2), 0.008, rtol=1e-12)
-    I, R = wave_flume.incident_reflected(Z, x, k)
+    I, R = incident_reflected(Z, x, k)
     assert 2 * abs(I) == pytest.approx(0.06, rel=1e-12)
     assert abs(R) / abs(I) == pytest.approx(0.15, rel=1e-12)
 
@@ -186,3 +186,30 @@ def test_standing_wave_frequency_against_linear_theory():
     assert abs(m["frequency_error"]) <= 0.02, m
     assert abs(m["amplitude_ratio"] - 1.0) <= 0.05, m
     assert m["particles_lost"] == 0
+
+
+def test_morison_amplitude_against_quadrature_of_its_integral():
+    """morison_amplitude's closed forms against scipy quadrature of the Morison integral over depth and one
+    period (the first harmonic of the total force, by Fourier projection), for kd 0.5, 1 and 2, to 1e-8; and its
+    inertia-only limit (C_D 0) is C_M rho pi D^2/4 a omega^2 / k."""
+    depth, D, a, rho = 0.5, 0.3, 0.03, 1000.0
+    for kd in (0.5, 1.0, 2.0):
+        k = kd / depth
+        omega = math.sqrt(G * k * math.tanh(kd))
+        T = 2 * math.pi / omega
+
+        def force(t):
+            def per_length(z):
+                shape = math.cosh(k * (z + depth)) / math.sinh(kd)
+                u, dudt = a * omega * shape * math.cos(omega * t), a * omega ** 2 * shape * math.sin(omega * t)
+                return 2.0 * rho * math.pi * D ** 2 / 4 * dudt + 0.5 * rho * D * u * abs(u)
+            return quad(per_length, -depth, 0.0, epsabs=0.0, epsrel=1e-12)[0]
+
+        c = quad(lambda t: force(t) * math.cos(omega * t), 0.0, T, epsrel=1e-11, limit=200)[0] * 2 / T
+        s = quad(lambda t: force(t) * math.sin(omega * t), 0.0, T, epsrel=1e-11, limit=200)[0] * 2 / T
+        assert morison_amplitude(a, k, omega, depth, D) == pytest.approx(math.hypot(c, s), rel=1e-8)
+        assert morison_amplitude(a, k, omega, depth, D, c_d=0.0) == pytest.approx(
+            2 * rho * math.pi * D ** 2 / 4 * a * omega ** 2 / k, rel=1e-14)
+    with pytest.raises(ValueError, match="diameter must be a positive number"):
+        morison_amplitude(a, 2.0, 4.0, depth, 0.0)
+

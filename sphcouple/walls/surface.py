@@ -112,10 +112,16 @@ class SurfaceGeometry(ElementCounts):
         vertices, elements = _refine(pts, tri, dx)[:2]
         return self._add(_Part(vertices, elements, dx), name)
 
-    def add_rectangle(self, corner, edge_u, edge_v, dx, fluid_side="normal", name=None):
+    def add_rectangle(self, corner, edge_u, edge_v, dx, fluid_side="normal", name=None, holes=()):
         """A flat parallelogram corner + s edge_u + t edge_v (s, t in [0, 1]) as a structured grid of
         ceil(|edge|/dx) x ceil(|edge|/dx) cells, each split into two triangles by the same diagonal (as the faces of
-        `add_box`); the fluid on the side of edge_u x edge_v ("normal") or the other ("opposite"). Returns self."""
+        `add_box`); the fluid on the side of edge_u x edge_v ("normal") or the other ("opposite").
+
+        `holes`: closed polygons (each (P, 3) points in the plane, inside the parallelogram, edges <= dx), left
+        out of the wall: the foot of a pile standing on a floor (its rim, so that no wall lies under the pile:
+        a floor under it would count the pile's inside twice in gamma). The grid points inside a hole or within
+        0.6 of a grid cell's side of its rim are dropped and the rest, with the rims, Delaunay-triangulated; a rim
+        edge that the triangulation does not keep (a rim too coarse for the grid) is refused. Returns self."""
         _check_dx(dx)
         if fluid_side not in ("normal", "opposite"):
             raise ValueError(f"fluid_side must be 'normal' or 'opposite', got {fluid_side!r}")
@@ -130,6 +136,9 @@ class SurfaceGeometry(ElementCounts):
         g = np.arange((nu + 1) * (nv + 1)).reshape(nu + 1, nv + 1)
         quads = np.stack([g[:-1, :-1], g[1:, :-1], g[1:, 1:], g[:-1, 1:]], axis=-1).reshape(-1, 4)
         tri = _split_quads(quads)  # counter-clockwise in (u, v): normal along u x v
+        if len(holes):
+            points, tri = _punch_holes(points, c, u, v, min(np.linalg.norm(u) / nu, np.linalg.norm(v) / nv), holes)
+            points, tri = _refine(points, tri, dx)[:2]
         return self._add(_Part(points, tri if fluid_side == "normal" else tri[:, ::-1], dx), name)
 
     def add_box(self, lower, upper, dx, fluid_inside=True, name=None):
@@ -236,7 +245,7 @@ class SurfaceGeometry(ElementCounts):
         pts = p.T.astype(float)
         nodes = facets_all[:, facets].T.astype(np.int64)
         if nodes.shape[1] == 4:
-            nodes = _cyclic_quads(pts, nodes)
+            nodes = cyclic_quads(pts, nodes)
         centroid = pts[np.asarray(mesh.t)[:, np.asarray(mesh.f2t)[0, facets]]].mean(axis=0)
         corners = pts[nodes]
         normal = (np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]) if nodes.shape[1] == 3
@@ -644,6 +653,74 @@ def _zip_layers(lower, extras, upper, pos):
     return out
 
 
+def _punch_holes(points, corner, u, v, spacing, holes):
+    """(points, triangles counter-clockwise in (u, v)) of the parallelogram's grid `points` with the polygons
+    `holes` left out (`SurfaceGeometry.add_rectangle`)."""
+    from scipy.spatial import Delaunay
+
+    frame = np.linalg.pinv(np.column_stack([u, v]))  # (2, 3): a point's (s, t), scaled back to lengths below
+    lengths = np.array([np.linalg.norm(u), np.linalg.norm(v)])
+    st = lambda x: ((np.asarray(x, dtype=float) - corner) @ frame.T) * lengths  # noqa: E731
+    grid = st(points)
+    keep = np.ones(len(grid), dtype=bool)
+    rims = []
+    for hole in holes:
+        hole = np.asarray(hole, dtype=float)
+        if hole.ndim != 2 or hole.shape[1] != 3 or len(hole) < 3:
+            raise ValueError(f"a hole is a closed polygon of (P >= 3, 3) points, got shape {hole.shape}")
+        normal = np.cross(u, v) / np.linalg.norm(np.cross(u, v))
+        off = np.abs((hole - corner) @ normal).max()
+        rim = st(hole)
+        if off > 1e-9 * lengths.max() or np.any(rim < -1e-9) or np.any(rim > lengths + 1e-9):
+            raise ValueError(f"a hole's points must lie in the rectangle (off its plane by up to {off:.3g}, or "
+                             f"outside it)")
+        keep &= ~_inside_polygon(grid, rim) & (_distance_to_polygon(grid, rim) > 0.6 * spacing)
+        rims.append(rim)
+    kept = np.flatnonzero(keep)
+    pts2 = np.concatenate([grid[kept], *rims])
+    tri = Delaunay(pts2).simplices
+    centroid = pts2[tri].mean(axis=1)
+    out = np.zeros(len(tri), dtype=bool)
+    for rim in rims:
+        out |= _inside_polygon(centroid, rim)
+    tri = tri[~out]
+    a, b, c = pts2[tri[:, 0]], pts2[tri[:, 1]], pts2[tri[:, 2]]
+    flip = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]) < 0
+    tri[flip] = tri[flip][:, ::-1]
+    edges = {_edge(int(p), int(q)) for t in tri for p, q in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))}
+    start = len(kept)
+    for rim in rims:
+        n = len(rim)
+        missing = [k for k in range(n) if _edge(start + k, start + (k + 1) % n) not in edges]
+        if missing:
+            raise ValueError(f"{len(missing)} edges of a hole's rim are not kept by the floor's triangulation: "
+                             f"give the rim edges of about the grid's spacing {spacing:.4g} or less")
+        start += n
+    xyz = np.concatenate([np.asarray(points)[kept], *[np.asarray(h, dtype=float) for h in holes]])
+    return xyz, tri.astype(np.int64)
+
+
+def _inside_polygon(p, polygon):
+    """Mask of the 2-D points p (N, 2) inside the closed polygon (P, 2) (even-odd rule)."""
+    inside = np.zeros(len(p), dtype=bool)
+    q = np.roll(polygon, -1, axis=0)
+    for (x0, y0), (x1, y1) in zip(polygon, q):
+        cross = (y0 > p[:, 1]) != (y1 > p[:, 1])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = x0 + (p[:, 1] - y0) * (x1 - x0) / (y1 - y0)
+        inside ^= cross & (p[:, 0] < x)
+    return inside
+
+
+def _distance_to_polygon(p, polygon):
+    """Distance of the 2-D points p (N, 2) to the closed polygon's edges."""
+    a, b = polygon, np.roll(polygon, -1, axis=0)
+    ab = b - a
+    t = np.clip(np.einsum("nkj,kj->nk", p[:, None, :] - a[None], ab) / np.einsum("kj,kj->k", ab, ab), 0.0, 1.0)
+    foot = a[None] + t[..., None] * ab[None]
+    return np.linalg.norm(p[:, None, :] - foot, axis=2).min(axis=1)
+
+
 def _lerp(r0, r1, f):
     """The reference point a fraction f of the way from r0 to r1."""
     return (r0[0] + f * (r1[0] - r0[0]), r0[1] + f * (r1[1] - r0[1]))
@@ -813,7 +890,7 @@ def _orient_consistently(polygons, source):
     return out
 
 
-def _cyclic_quads(points, nodes):
+def cyclic_quads(points, nodes):
     """The 4 nodes of each quad (F, 4) in cyclic order: of the three cycles, the one of least perimeter."""
     cycles = np.array([[0, 1, 2, 3], [0, 1, 3, 2], [0, 2, 1, 3]])
     c = points[nodes]

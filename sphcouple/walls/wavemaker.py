@@ -7,9 +7,10 @@ a flap (the end wall turns about a hinge).
 
 Piston:
 
-Every vertex left of `x_far` moves by X(t) s(x), s(x) = (x_far - x) / (x_far - x0) clipped to [0, 1], x0 the
+Every vertex left of `x_far` (2-D or 3-D) moves by X(t) s(x), s(x) = (x_far - x) / (x_far - x0) clipped to [0, 1], x0 the
 piston's rest position (the leftmost vertices): the piston wall itself by X, the floor's vertices in proportion,
-so that no element ends at the moving corner and none is uncovered; the floor's elements change length evenly
+so that no element ends at the moving corner and none is uncovered (in 3-D the side walls' too); the floor's
+elements change length (area) evenly
 and its vertex masses follow them (`WallSystem._follow_measures`). The floor moves along itself, and
 the piston's work on the water is -sum F_s . v_s (docs/walls.md "Moving walls").
 
@@ -22,15 +23,14 @@ import numpy as np
 
 
 class Piston:
-    """The motion of a piston at the left end of a 2-D tank (module docstring): `displacement(t)` returns the
-    piston's (X, dX/dt); `x_far` (> the piston's x) is where the floor's motion ends (the far wall or the end of a
-    damping zone). Called at t it returns (vertex positions (K, 2), vertex velocities (K, 2))."""
+    """The motion of a piston at the left end (least x) of a 2-D or 3-D tank (module docstring): `displacement(t)`
+    returns the piston's (X, dX/dt); `x_far` (> the piston's x) is where the floor's motion ends (the far wall or
+    the end of a damping zone). In 3-D the side walls' vertices move with the floor's. Called at t it returns
+    (vertex positions (K, dim), vertex velocities (K, dim))."""
 
     def __init__(self, geometry, x_far, displacement):
         if not hasattr(geometry, "vertices"):
             geometry.finish()
-        if geometry.vertices.shape[1] != 2:
-            raise ValueError("Piston is a 2-D wall motion")
         self.vertices = np.array(geometry.vertices, dtype=float)
         x = self.vertices[:, 0]
         x0 = float(x.min())
