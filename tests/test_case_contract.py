@@ -34,8 +34,12 @@ OPTIONS = {
                          "mesh": ["--region", "mesh", "--level", "0", "--t-end", "0.01"]},
     "wave_flume": {"coarse": ["--rows", "8", "--t-end", "0.01"]},
     "standing_wave": {"coarse": ["--rows", "8", "--t-end", "0.01"]},
+    "offshore_pile": {variant: ["--width", "0.9", "--pile-distance", "0.5", "--beach", "0.5", "--t-end", "0.002",
+                                *flags] for variant, flags in (("rigid", ["--rigid"]), ("elastic", []),
+                                                                ("no-pile", ["--no-pile"]))},
 }
-SLOW = {("dam_break_3d", "coarse")}  # minutes of 3-D packing: `pytest -m slow`
+SLOW = {("dam_break_3d", "coarse"),  # minutes of 3-D packing: `pytest -m slow`
+        *(("offshore_pile", v) for v in ("rigid", "elastic", "no-pile"))}
 SUMMARY_KEYS = {"case", "status", "parameters", "counts", "steps", "wall_seconds", "particle_steps_per_second",
                 "metrics", "files", "non_finite"}
 

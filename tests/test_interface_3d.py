@@ -135,13 +135,15 @@ def test_walls_of_another_boundary_are_refused():
 WATER, THICK, WIDTH, HEIGHT, DEPTH = 0.2, 0.1, 0.3, 0.3, 0.2  # water length (x), slab thickness, width, height (m)
 
 
-def slab_in_tank(dx, E=1e7, scheme="explicit", order=2, lattice="square", packing=None, **options):
+def slab_in_tank(dx, E=1e7, scheme="explicit", order=2, lattice="square", packing=None, motion=None, damping=None,
+                 **options):
     """(scene, coupling, water depth): a slab [0.2, 0.3] x [0, 0.3] x [0, 0.3] (Q`order` hexahedra, 2 x 3 x 3, linear
     elastic, rho 1100, nu 0.3, clamped at its base, its weight on) across an open tank [0, 0.4] x [0, 0.3] x [0, 0.35]
     (its ends against the tank's side walls), water at rest on one side up to the lattice row nearest 0.2 m (a cubic
     lattice aligned with the walls' vertices, unpacked unless `packing` is "default" or a `Packing`); the slab's
     faces but its base and ends are the wetted boundary
-    (`SurfaceGeometry.add_mesh_boundary`). Window: about three fluid steps, generalised-alpha (rho_inf 0.5)."""
+    (`SurfaceGeometry.add_mesh_boundary`). Window: about three fluid steps, generalised-alpha (rho_inf 0.5).
+    `motion(geometry)` makes the walls' own motion (a piston); `damping` a damping zone."""
     x0, x1, tol = WATER, WATER + THICK, 1e-9
     mesh = skfem.MeshHex.init_tensor(np.linspace(x0, x1, 3), np.linspace(0.0, WIDTH, 4), np.linspace(0.0, HEIGHT, 4))
     mesh = mesh.with_boundaries({"wet": lambda x: (x[2] > tol) & (x[1] > tol) & (x[1] < WIDTH - tol),
@@ -155,7 +157,7 @@ def slab_in_tank(dx, E=1e7, scheme="explicit", order=2, lattice="square", packin
            .add_mesh_boundary(mesh, "wet", dx).finish())
     depth = (round(DEPTH / dx - 0.5) + 0.5) * dx
     scene = water_scene(geo, dx, (x0 - 0.5 * dx, WIDTH - 0.5 * dx), depth, [MaxSpeed()], u_max=u_max, packing=packing,
-                        lattice=lattice, coupling=link)
+                        lattice=lattice, coupling=link, motion=motion(geo) if motion else None, damping=damping)
     return scene, link, depth
 
 
@@ -192,6 +194,40 @@ def test_slab_balance_every_window(scheme):
         assert np.abs(walls.vpos[link._vertices] - end).max() <= 1e-5 * moved  # to the coupling tolerance
     others = np.setdiff1d(np.arange(len(walls.vpos)), link._vertices)
     assert np.array_equal(walls.vpos[others], walls.geometry.vertices[others])
+
+
+def test_slab_balance_beside_a_piston_and_a_damping_zone():
+    """A piston at the tank's far end (its floor and side walls moving with it up to x = 0.1) and a damping zone
+    over the water beside the coupled slab: the walls' motion keeps moving the vertex particles off the slab
+    (exactly as `Piston` gives them), the slab's follow their path over the window, and the balance holds every window to 1e-12 with
+    the momentum the damping zone took out left aside (`FluidSystem.damping_impulse`, which is not zero)."""
+    from sphcouple import DampingZone, Piston
+    from sphcouple.waves import paddle_signal
+
+    signal = paddle_signal(0.02, 0.2)
+    sim, link, _, h = _run(0.0333, -3, E=1e6, motion=lambda geo: Piston(geo, 0.1, signal),
+                           damping=DampingZone(0.05, 0.15, rate=20.0))
+    scale = np.abs(np.stack([h[f"fluid_force_{d}"] for d in "xyz"])).max()
+    for d in "xyz":
+        assert np.abs(h[f"mesh_load_{d}"] - h[f"fluid_force_{d}"]).max() <= 1e-12 * scale
+        assert np.abs(h[f"fluid_force_{d}"] + h[f"wall_force_on_fluid_{d}"]).max() <= 1e-12 * scale
+    assert np.abs(sim.fluid.damping_impulse).max() > 1e-3 * scale * sim.t
+    walls = sim.fluid.walls
+    others = np.setdiff1d(np.arange(len(walls.vpos)), link._vertices)
+    expected = Piston(walls.geometry, 0.1, signal)(sim.t)[0]
+    assert np.abs(walls.vpos[others] - expected[others]).max() <= 1e-15
+    assert np.abs(walls.vpos[others, 0] - walls.geometry.vertices[others, 0]).max() > 1e-4
+    assert np.abs(walls.vpos[link._vertices] - link._end[0]).max() <= 1e-15  # the slab's: at its path's end
+
+
+def test_a_wall_motion_that_moves_the_structure_is_refused():
+    """A piston whose floor motion runs under the slab (x_far beyond it) would move the structure's vertex
+    particles, which the coupling sets: attach refuses it."""
+    from sphcouple import Piston
+
+    scene, _, _ = slab_in_tank(0.0333, motion=lambda geo: Piston(geo, 0.4, lambda t: (0.01, 0.0)))
+    with pytest.raises(ValueError, match="moves the structure's vertex particles"):
+        scene.build()
 
 
 def test_slab_snapshot(tmp_path):
