@@ -1,8 +1,8 @@
 """Regular waves on a vertical circular pile in a 3-D flume section: a rigid pile, or an elastic one clamped in the
 bed and two-way coupled (SPH-FE).
 
-    python cases/offshore_pile.py [--rigid] [--no-pile] [--rows 8] [--diameter 0.3] [--t-end 12.8]
-        [--undisturbed runs/offshore_pile_no_pile]
+    python cases/offshore_pile.py [--rigid] [--no-pile] [--rows 7] [--diameter 0.3] [--t-end 11.2]
+        [--undisturbed runs/offshore_pile_no_pile/summary.json]
 
 The flume: still water of `--depth` d (0.5 m) at `--rows` particle rows (dx = d / (rows + 1/2)), `--width` B wide
 (1.0 m) between side walls, a piston wavemaker at x = 0 (`sphcouple.Piston`, Biesel's stroke for `--wave-height`
@@ -11,8 +11,9 @@ damping zone (`sphcouple.DampingZone`, sigma = omega s^2) over the last `--beach
 Water: rho0 1000, nu 1e-6, c0 = 10 sqrt(g d), delta-SPH 0.1, Wendland C2 at `--h-over-dx` 2 (at 1.3 the 3-D
 lattices are unstable under pressure, docs/walls.md "Tank at rest", and gravity waves disperse, docs/waves.md), a
 cubic lattice packed against the walls. Default wave: T 1.6 s (kd 1.02, L 3.08 m), H 0.06 m (H/L 1/51).
-The pile: a solid circular cylinder of `--diameter` D (0.3 m: D/L 0.097, the inertia regime; KC = pi H / D tanh
-kd... 0.8), 2 d tall, its axis at `--pile-distance` (1 wavelength) from the paddle, on the flume's centre line.
+The pile: a solid circular cylinder of `--diameter` D (0.3 m: D/L 0.097, the inertia regime; Keulegan-Carpenter
+number u T / D = 0.8 at the surface), 2 d tall, its axis at `--pile-distance` (0.75 wavelength) from the paddle,
+on the flume's centre line; `--gap` 0.25 wavelength from it to the beach.
 Its wall is the lateral surface of a hexahedral mesh (`fem.mesh.cylinder`, 24 faces round, 8 layers; Q2), the
 same for the rigid and the elastic pile; the floor is cut round its foot (`SurfaceGeometry.add_rectangle(holes=)`)
 so that no wall lies under it. Elastic (`--rigid` off): `--pile-E` (default: the Euler-Bernoulli modulus that puts
@@ -40,7 +41,7 @@ by one period:
   `morison_error` = inline / Morison - 1;
 - elastic: `pile_top_deflection_amplitude` (first harmonic of top_ux), `static_top_deflection` (the linear static
   deflection of the pile under `inline_force_amplitude` distributed over the wetted length as the linear wave's
-  inertia load, cosh k(z + d)), `static_deflection_ratio` (the two's ratio), `natural_frequency_dry` (the mesh's
+  inertia load, cosh k(z + d), `static_compliance`), `static_deflection_ratio` (the two's ratio), `natural_frequency_dry` (the mesh's
   first mode), `natural_frequency_wet` (that, scaled by Euler-Bernoulli's wet / dry ratio),
   `dynamic_amplification_expected` = 1 / (1 - (f / f1_wet)^2) and `dynamic_amplification_error`; the interface
   balances (`balance_mesh_vs_fluid`, `balance_fluid_vs_walls`, relative, the largest over the windows) and the work
@@ -278,6 +279,8 @@ def main(argv=None):
                         help="pile axis from the paddle, in wavelengths (default 0.75)")
     parser.add_argument("--beach", type=positive, default=0.75,
                         help="damping zone at the far end, in wavelengths (default 0.75)")
+    parser.add_argument("--gap", type=positive, default=0.25,
+                        help="from the pile's axis to the beach, in wavelengths (default 0.25)")
     parser.add_argument("--rigid", action="store_true", help="hold the pile fixed (no structure)")
     parser.add_argument("--no-pile", action="store_true",
                         help="the flume without the pile, with a gauge at its axis (the undisturbed wave)")
@@ -300,6 +303,8 @@ def main(argv=None):
     a = parser.parse_args(argv)
     if a.rows < MIN_ROWS:
         parser.error(f"--rows {a.rows} is too few: the wave needs at least {MIN_ROWS} rows over the depth")
+    if a.window_steps < 1:
+        parser.error(f"--window-steps {a.window_steps} must be at least 1")
     if not a.diameter < a.width:
         parser.error(f"--diameter {a.diameter:g} must be less than --width {a.width:g}")
     undisturbed = None
@@ -309,13 +314,13 @@ def main(argv=None):
         if "gpile_height" not in undisturbed:
             parser.error(f"--undisturbed {a.undisturbed}: not the summary of a completed --no-pile run")
     scene, geom = build(a.depth, a.period, a.wave_height, a.rows, a.width, a.diameter, a.pile_distance, a.beach,
-                        pile=not a.no_pile, rigid=a.rigid, pile_E=a.pile_E, pile_density=a.pile_density,
+                        a.gap, pile=not a.no_pile, rigid=a.rigid, pile_E=a.pile_E, pile_density=a.pile_density,
                         frequency_ratio=a.frequency_ratio, window_steps=a.window_steps, h_over_dx=a.h_over_dx,
                         coupling=a.coupling, tolerance=a.tolerance)
     sim = scene.build()
     params = dict(scene.describe(), depth=a.depth, period=a.period, wave_height=a.wave_height, rows=a.rows,
                   width=a.width, diameter=a.diameter, pile_distance_wavelengths=a.pile_distance,
-                  beach_wavelengths=a.beach, wavelength=geom["L"], kd=geom["k"] * geom["depth"],
+                  beach_wavelengths=a.beach, gap_wavelengths=a.gap, wavelength=geom["L"], kd=geom["k"] * geom["depth"],
                   stroke=geom["stroke"], pile=not a.no_pile, rigid=geom["rigid"], gauges=geom["gauges"],
                   pile_elements=geom["pile_elements"],
                   **({"pile_E": geom["E"], "pile_density": a.pile_density, "pile_nu": PILE_NU,
