@@ -29,8 +29,10 @@ def count_candidates(pos, cell_of, seg_count, seg_lo, seg_hi, seg_shift, e_start
         c = cell_of[a]
         n = 0
         for k in range(seg_count[c]):
-            xa, ya, za = shifted(pos, a, seg_shift, c, k, -1.0)
             lo, hi = segment_range(e_start, seg_lo, seg_hi, c, k)
+            if lo == hi:
+                continue
+            xa, ya, za = shifted(pos, a, seg_shift, c, k, -1.0)
             for j in range(lo, hi):
                 if element_near(xa, ya, za, ecen, e_order[j], reach2):
                     n += 1
@@ -46,8 +48,10 @@ def fill_pairs(pos, cell_of, seg_count, seg_lo, seg_hi, seg_shift, e_start, e_or
         c = cell_of[a]
         p = start[a]
         for k in range(seg_count[c]):
-            xa, ya, za = shifted(pos, a, seg_shift, c, k, -1.0)
             lo, hi = segment_range(e_start, seg_lo, seg_hi, c, k)
+            if lo == hi:
+                continue
+            xa, ya, za = shifted(pos, a, seg_shift, c, k, -1.0)
             for j in range(lo, hi):
                 s = e_order[j]
                 if not element_near(xa, ya, za, ecen, s, reach2):
