@@ -12,17 +12,18 @@ Water: rho0 1000, nu 1e-6, c0 = 10 sqrt(g d), delta-SPH 0.1, Wendland C2 at `--h
 lattices are unstable under pressure, docs/walls.md "Tank at rest", and gravity waves disperse, docs/waves.md), a
 cubic lattice packed against the walls. Default wave: T 1.6 s (kd 1.02, L 3.08 m), H 0.06 m (H/L 1/51).
 The pile: a solid circular cylinder of `--diameter` D (0.3 m: D/L 0.097, the inertia regime; Keulegan-Carpenter
-number u T / D = 0.8 at the surface), 2 d tall, its axis at `--pile-distance` (0.75 wavelength) from the paddle,
-on the flume's centre line; `--gap` 0.25 wavelength from it to the beach.
-Its wall is the lateral surface of a hexahedral mesh (`fem.mesh.cylinder`, 24 faces round, 8 layers; Q2), the
-same for the rigid and the elastic pile; the floor is cut round its foot (`SurfaceGeometry.add_rectangle(holes=)`)
-so that no wall lies under it. Elastic (`--rigid` off): `--pile-E` (default: the Euler-Bernoulli modulus that puts
-the first wet natural frequency, with the added mass rho pi D^2/4 smeared over the length, at `--frequency-ratio`
-3 times the wave's), `--pile-density` 2000, nu 0.3, linear elastic, clamped at the bed, generalised alpha (rho_inf
-0: the mesh's high modes are annihilated, as the flexible gate's) with the coupling window (`--window-steps`
-fluid steps) as its step, coupled (`interface.StructureCoupling`) with implicit windows (`--coupling implicit`:
-IQN-ILS to `--tolerance` 1e-2 of the window's motion; the pile is light, its added mass about half its own,
-and the explicit windows' force alternates and grows from the first windows) or `--coupling explicit`.
+number u T / D = 0.8 at the surface), 2 d tall, its axis at `--pile-distance` (0.75 wavelength) from the paddle, on
+the flume's centre line; `--gap` 0.25 wavelength from it to the beach. Its wall is the lateral surface of a
+hexahedral mesh (`fem.mesh.cylinder`, 24 faces round, 8 layers; Q2), the same for the rigid and the elastic pile;
+the floor is cut round its foot (`SurfaceGeometry.add_rectangle(holes=)`) so that no wall lies under it. Elastic
+(`--rigid` off): `--pile-E` (default: the Euler-Bernoulli modulus that puts the first wet natural frequency at
+`--frequency-ratio` 3 times the wave's, the added mass rho pi D^2/4 on the wetted length weighted by the dry mode
+shape, `fem.cantilever.modal_fraction`), `--pile-density` 2000, nu 0.3, linear elastic, clamped at the bed,
+generalised alpha (rho_inf 0: the mesh's high modes are annihilated, as the flexible gate's) with the coupling
+window (`--window-steps` fluid steps) as its step, coupled (`interface.StructureCoupling`) with implicit windows
+(`--coupling implicit`: IQN-ILS to `--tolerance` 1e-2 of the window's motion; the pile is light, its added mass
+about half its own, and the explicit windows' force alternates and grows from the first windows) or `--coupling
+explicit`.
 `--no-pile`: the same flume without the pile, with a gauge at the pile's axis: the undisturbed wave there.
 
 Probes: `t`, `force_x`, `force_y` (the sum of F_s over the pile's elements: the fluid's force on the pile, N),
@@ -41,11 +42,12 @@ by one period:
   `morison_error` = inline / Morison - 1;
 - elastic: `pile_top_deflection_amplitude` (first harmonic of top_ux), `static_top_deflection` (the linear static
   deflection of the pile under `inline_force_amplitude` distributed over the wetted length as the linear wave's
-  inertia load, cosh k(z + d), `static_compliance`), `static_deflection_ratio` (the two's ratio), `natural_frequency_dry` (the mesh's
-  first mode), `natural_frequency_wet` (that, scaled by Euler-Bernoulli's wet / dry ratio),
-  `dynamic_amplification_expected` = 1 / (1 - (f / f1_wet)^2) and `dynamic_amplification_error`; the interface
-  balances (`balance_mesh_vs_fluid`, `balance_fluid_vs_walls`, relative, the largest over the windows) and the work
-  (`work_relative_difference`);
+  inertia load, cosh k(z + d), `static_compliance`), `static_deflection_ratio` (the two's ratio),
+  `natural_frequency_dry` (the mesh's first mode, f1), `natural_frequency_wet` (f1 / sqrt(1 + m_a'/m), m_a' the
+  added mass weighted by the mode shape: Rayleigh's estimate), `dynamic_amplification_expected` = 1 / (1 - (f /
+  f1)^2) (the dry f1: the measured force acts on the moving pile, so it holds the added mass's reaction already) and
+  `dynamic_amplification_error`; the interface balances (`balance_mesh_vs_fluid`, `balance_fluid_vs_walls`,
+  relative, the largest over the windows) and the work (`work_relative_difference`);
 - `mass_error`, `particles_lost` (outside the flume or inside the pile at the end).
 """
 import math
@@ -58,7 +60,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _water_column import G, RHO0, aligned, water_scene  # noqa: E402
 from fem import GeneralizedAlpha, LinearElastic, Structure  # noqa: E402
-from fem.cantilever import first_frequency, young_for_frequency  # noqa: E402
+from fem.cantilever import modal_fraction, young_for_frequency  # noqa: E402
 from fem.mesh import cylinder  # noqa: E402
 from fem.modal import natural_frequencies  # noqa: E402
 from interface import StructureCoupling  # noqa: E402
@@ -122,7 +124,8 @@ class PileProbe:
 
     def sample(self, sim):
         """Return the force and the top displacement."""
-        f = sim.fluid.walls.force[self.elements].sum(axis=0)
+        walls = sim.fluid.walls
+        f = (walls.force[self.elements] - walls.impulse[self.elements]).sum(axis=0)  # without keep_out's kicks
         ux = uy = 0.0
         if self.structure is not None:
             ux, uy, _ = self.structure.displacement_at(self.top[None])[0]
@@ -154,7 +157,7 @@ def build(depth=0.5, period=1.6, height=0.06, rows=7, width=1.0, diameter=0.3, p
     geom = dict(k=k, L=L, omega=omega, stroke=stroke, dx=dx, depth=d, W=W, width=width, axis=axis,
                 diameter=diameter, gauges=gauges, period=period, height=height, signal=signal, rigid=rigid or not pile)
     if pile and not rigid:
-        added = RHO0 * math.pi * r ** 2 * d / pile_length  # the wetted length's added mass, smeared (Ca = 1)
+        added = RHO0 * math.pi * r ** 2 * modal_fraction(d, pile_length)  # Ca = 1 on the wetted length, for mode 1
         E = pile_E or young_for_frequency(frequency_ratio / period, pile_density, r, pile_length, added)
         structure = Structure(mesh, LinearElastic.from_young(rho=pile_density, E=E, nu=PILE_NU), order=2,
                               clamps="bottom")
@@ -164,7 +167,7 @@ def build(depth=0.5, period=1.6, height=0.06, rows=7, width=1.0, diameter=0.3, p
                                  **({"scheme": "explicit"} if coupling == "explicit" else
                                     {"scheme": "iqn-ils", "tolerance": tolerance, "max_iterations": 30}))
         f_dry = float(natural_frequencies(structure, 1)[0][0])
-        wet = first_frequency(E, pile_density, r, pile_length, added) / first_frequency(E, pile_density, r, pile_length)
+        wet = 1.0 / math.sqrt(1.0 + added / (pile_density * math.pi * r ** 2))
         top = np.array([*axis, pile_length])
         geom.update(structure=structure, E=E, f_dry=f_dry, f_wet=f_dry * wet, window=window, top=top,
                     compliance=static_compliance(structure, axis, top, k, d))
@@ -251,7 +254,7 @@ def metrics(sim, geom, undisturbed=None):
         return out
     top = abs(harmonics(t[late], h["top_ux"][late], omega)[0])
     static = geom["compliance"] * F
-    expected = 1.0 / (1.0 - (1.0 / (geom["period"] * geom["f_wet"])) ** 2)
+    expected = 1.0 / (1.0 - (1.0 / (geom["period"] * geom["f_dry"])) ** 2)
     scale = max(np.abs(h["fluid_force_x"]).max(), np.abs(h["fluid_force_y"]).max())
     out.update(pile_top_deflection_amplitude=float(top), static_top_deflection=float(static),
                static_deflection_ratio=float(top / static), natural_frequency_dry=geom["f_dry"],
@@ -265,6 +268,55 @@ def metrics(sim, geom, undisturbed=None):
                work_relative_difference=float(abs(h["work_fluid"][-1] - h["work_structure"][-1])
                                               / abs(h["work_structure"][-1])))
     return out
+
+
+MATCHED = ("depth", "period", "wave_height", "rows", "width", "pile_distance_wavelengths", "beach_wavelengths",
+           "gap_wavelengths", "h_over_dx")  # what a --no-pile run must share with the pile's
+
+
+def check_layout(parser, a):
+    """Usage errors for a flume the case cannot measure: a pile thinner than the kernel support 2h (3-D walls
+    have no thin-wall rule) or closer than 2h to a side wall, upstream gauges within 2h of the paddle's stroke, a
+    floor motion (2 D before the pile) that starts behind the paddle, a pile within 2h of the beach."""
+    k, L, _, stroke = wave(a.depth, a.period, a.wave_height)
+    dx = a.depth / (a.rows + 0.5)
+    support = 2.0 * a.h_over_dx * dx
+    xp = a.pile_distance * L
+    rows = math.ceil(2.0 * a.h_over_dx * a.depth / a.diameter - 0.5 + 1e-9)
+    if not a.no_pile and a.diameter <= support:
+        parser.error(f"--diameter {a.diameter:g} is not thicker than the kernel support 2h = {support:.4g} (3-D "
+                     f"walls have no thin-wall rule): use --rows {rows} or more")
+    if not a.no_pile and 0.5 * (a.width - a.diameter) < support:
+        parser.error(f"--width {a.width:g} leaves {0.5 * (a.width - a.diameter):.4g} between the pile and a side "
+                     f"wall, less than 2h = {support:.4g}: use --width >= {a.diameter + 2 * support:.4g}")
+    first = xp - UPSTREAM[0] / 100 * L
+    if first < 0.5 * stroke + support or xp - 2.0 * a.diameter <= 0.0:
+        parser.error(f"--pile-distance {a.pile_distance:g} puts the gauge {UPSTREAM[0] / 100:g} wavelengths "
+                     f"upstream of the pile {first:.4g} m from the paddle, within its stroke and 2h "
+                     f"({0.5 * stroke + support:.4g} m): use --pile-distance >= "
+                     f"{(0.5 * stroke + support) / L + UPSTREAM[0] / 100:.3g}")
+    if a.gap * L < 0.5 * a.diameter + support:
+        parser.error(f"--gap {a.gap:g} puts the damping zone within 2h of the pile: use --gap >= "
+                     f"{(0.5 * a.diameter + support) / L:.3g}")
+
+
+def read_undisturbed(parser, a):
+    """The metrics of the `--undisturbed` summary.json: a completed --no-pile run of this flume (MATCHED)."""
+    import json
+    try:
+        summary = json.loads(Path(a.undisturbed).read_text())
+        metrics, params = summary["metrics"], summary["parameters"]
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        parser.error(f"--undisturbed {a.undisturbed}: not a summary.json ({err})")
+    if summary.get("status") != "complete" or "gpile_height" not in metrics:
+        parser.error(f"--undisturbed {a.undisturbed}: not the summary of a completed --no-pile run")
+    ours = dict(depth=a.depth, period=a.period, wave_height=a.wave_height, rows=a.rows, width=a.width,
+                pile_distance_wavelengths=a.pile_distance, beach_wavelengths=a.beach, gap_wavelengths=a.gap,
+                h_over_dx=a.h_over_dx)
+    differ = [f"{key} {params.get(key)!r} (here {ours[key]!r})" for key in MATCHED if params.get(key) != ours[key]]
+    if differ:
+        parser.error(f"--undisturbed {a.undisturbed} is another flume: " + ", ".join(differ))
+    return metrics
 
 
 def main(argv=None):
@@ -285,7 +337,8 @@ def main(argv=None):
     parser.add_argument("--no-pile", action="store_true",
                         help="the flume without the pile, with a gauge at its axis (the undisturbed wave)")
     parser.add_argument("--pile-E", type=positive, default=None,
-                        help="pile Young's modulus, Pa (default: first wet frequency at --frequency-ratio x the wave's)")
+                        help="pile Young's modulus, Pa (default: the first wet frequency at --frequency-ratio "
+                             "times the wave's)")
     parser.add_argument("--pile-density", type=positive, default=2000.0, help="pile density, kg/m3 (default 2000)")
     parser.add_argument("--frequency-ratio", type=positive, default=3.0,
                         help="first wet natural frequency over the wave's, for the default --pile-E (default 3)")
@@ -305,18 +358,17 @@ def main(argv=None):
         parser.error(f"--rows {a.rows} is too few: the wave needs at least {MIN_ROWS} rows over the depth")
     if a.window_steps < 1:
         parser.error(f"--window-steps {a.window_steps} must be at least 1")
-    if not a.diameter < a.width:
-        parser.error(f"--diameter {a.diameter:g} must be less than --width {a.width:g}")
-    undisturbed = None
-    if a.undisturbed:
-        import json
-        undisturbed = json.loads(Path(a.undisturbed).read_text())["metrics"]
-        if "gpile_height" not in undisturbed:
-            parser.error(f"--undisturbed {a.undisturbed}: not the summary of a completed --no-pile run")
+    check_layout(parser, a)
+    undisturbed = read_undisturbed(parser, a) if a.undisturbed else None
     scene, geom = build(a.depth, a.period, a.wave_height, a.rows, a.width, a.diameter, a.pile_distance, a.beach,
                         a.gap, pile=not a.no_pile, rigid=a.rigid, pile_E=a.pile_E, pile_density=a.pile_density,
                         frequency_ratio=a.frequency_ratio, window_steps=a.window_steps, h_over_dx=a.h_over_dx,
                         coupling=a.coupling, tolerance=a.tolerance)
+    start = analysis_start(geom)
+    if a.t_end < start + 2.0 * a.period:
+        print(f"offshore_pile: --t-end {a.t_end:g} leaves {max(a.t_end - start, 0.0) / a.period:.2f} periods after "
+              f"t = {start:.3g} s (the developed wave at the pile) for the metrics; give --t-end "
+              f">= {start + 2.0 * a.period:.4g} for two", file=sys.stderr)
     sim = scene.build()
     params = dict(scene.describe(), depth=a.depth, period=a.period, wave_height=a.wave_height, rows=a.rows,
                   width=a.width, diameter=a.diameter, pile_distance_wavelengths=a.pile_distance,
@@ -334,7 +386,8 @@ def main(argv=None):
         print(f"offshore_pile {what} rows={a.rows}: inline force {metric_text(m.get('inline_force_amplitude'), '.2f')}"
               f" N, Morison {metric_text(m.get('morison_force_amplitude'), '.2f')} N "
               f"({metric_text(m.get('morison_error'), '+.1%')}), incident H "
-              f"{metric_text(m.get('incident_height'), '.4f')} m, K_R {metric_text(m.get('reflection_coefficient'), '.3f')},"
+              f"{metric_text(m.get('incident_height'), '.4f')} m, K_R "
+              f"{metric_text(m.get('reflection_coefficient'), '.3f')},"
               f" mass {m['mass_error']:.1e}, lost {m['particles_lost']}, steps {summary['steps']}, wall "
               f"{summary['wall_seconds']:.0f} s -> {a.out}")
     return summary

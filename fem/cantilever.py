@@ -11,7 +11,8 @@ import numbers
 import numpy as np
 from scipy.integrate import quad
 
-__all__ = ["BETA1_L", "first_frequency", "young_for_frequency", "static_tip_deflection", "shear_coefficient"]
+__all__ = ["BETA1_L", "first_frequency", "young_for_frequency", "static_tip_deflection", "shear_coefficient",
+           "first_mode", "modal_fraction"]
 
 BETA1_L = 1.875104068711961   # the first root of cos(x) cosh(x) = -1 (clamped-free beam)
 
@@ -68,3 +69,25 @@ def static_tip_deflection(E, radius, length, load_per_length, nu=None):
         kGA = shear_coefficient(nu) * E / (2.0 * (1.0 + nu)) * np.pi * radius ** 2
         w += quad(lambda s: q(s) * s, 0.0, length, epsabs=0.0, epsrel=1e-13)[0] / kGA
     return w
+
+
+def first_mode(z, length):
+    """The first clamped-free mode shape phi(z) = cosh bz - cos bz - s (sinh bz - sin bz), b = beta1 / L,
+    s = (cosh bL + cos bL) / (sinh bL + sin bL) (Blevins 1979, table 8-1), for z in [0, L]; phi(L) = 2."""
+    _positive(length=length)
+    b = BETA1_L / length
+    sig = (np.cosh(BETA1_L) + np.cos(BETA1_L)) / (np.sinh(BETA1_L) + np.sin(BETA1_L))
+    bz = b * np.asarray(z, dtype=float)
+    return np.cosh(bz) - np.cos(bz) - sig * (np.sinh(bz) - np.sin(bz))
+
+
+def modal_fraction(depth, length):
+    """int_0^depth phi^2 dz / int_0^L phi^2 dz for the first mode: the share of the modal mass below `depth`, so
+    that an added mass m_a per length on 0 <= z <= depth acts on the first mode as m_a times this fraction spread
+    uniformly (Rayleigh's quotient with the dry mode shape: f1_wet = f1 / sqrt(1 + fraction m_a / m))."""
+    _positive(depth=depth, length=length)
+    if depth >= length:
+        return 1.0
+    f = lambda z: first_mode(z, length) ** 2  # noqa: E731
+    return quad(f, 0.0, depth)[0] / quad(f, 0.0, length)[0]
+

@@ -22,9 +22,10 @@ coupling window [t0, t1]:
 Balance per window (`sample`, probes.csv; * = x, y[, z]): `fluid_force_*` (sum of the mean F_s of the structure's
 elements: what the fluid puts on the structure), `mesh_load_*` (sum of the nodal loads the mesh received),
 `wall_force_on_fluid_*` (the force of the structure's elements on the fluid, measured from the fluid's momentum:
-dP/dt - M g + (mean F_s of the other walls), the momentum a damping zone took out left aside), `moment_fluid` (of the mean F_s at their sub-elements' mean points)
-and `moment_mesh` (of the nodal loads at the nodes), both about the clamp and in the window-end configuration (2-D:
-the z moment; 3-D: the vector, `moment_fluid_x`, ..., `moment_mesh_z`),
+dP/dt - M g + (mean F_s of the other walls), the momentum a damping zone took out left aside), `moment_fluid` (of
+the mean F_s at their sub-elements' mean points) and `moment_mesh` (of the nodal loads at the nodes), both about the
+clamp and in the window-end configuration (2-D: the z moment; 3-D: the vector, `moment_fluid_x`, ...,
+`moment_mesh_z`),
 `power_fluid` (the window's sum over fluid steps of each element's impulse times its path velocity at the step's
 middle, over dt_c: the fluid's side), `power_structure` (f_load . du / dt_c,
 the structure's side), their running integrals `work_fluid`, `work_structure`, `energy_structure` (kinetic +
@@ -167,7 +168,12 @@ class StructureCoupling:
         self._corners = geo.elements[self._elements]                       # (E, d) vertex indices
         self._pos_buf, self._vel_buf = geo.vertices.copy(), np.zeros_like(geo.vertices)
         self._flat = self._vertices.ravel()
-        self._others_motion = _check_others_motion(walls.motion, self._flat, geo.vertices, sim.t)
+        if getattr(walls.motion, "__self__", None) is self:
+            raise ValueError("these walls already follow this structure coupling: build a new scene (and coupling) "
+                             "for each simulation")
+        self._rest = geo.vertices.copy()
+        self._rest_tol = 1e-9 * (float(np.abs(self._rest).max()) or 1.0)
+        self._others_motion = _check_others_motion(walls.motion, self._flat, self._rest, self._rest_tol, sim.t)
         walls.motion = self._motion
         self._map.apply_forces(walls.force[self._elements, :d])
         self.integrator.initialise()
@@ -193,6 +199,7 @@ class StructureCoupling:
         pos, vel = self._pos_buf, self._vel_buf
         if self._others_motion is not None:
             pos[:], vel[:] = self._others_motion(t)
+            _check_off_the_structure(pos, vel, self._flat, self._rest, self._rest_tol, t)
         if self.path == "linear":
             pos[self._flat] = p0 + tau * (p1 - p0)
             vel[self._flat] = (p1 - p0) / dt
@@ -471,22 +478,27 @@ def _surface_in_walls(wetted, name, geo, tol):
     return fw.vertices, elements, layout
 
 
-def _check_others_motion(motion, structure_vertices, rest, t0):
+def _check_others_motion(motion, structure_vertices, rest, tol, t0):
     """The walls' own motion (None: fixed walls), which the coupling keeps for the vertices off the structure;
-    ValueError if it moves the structure's vertices (they are the coupling's) or slides elements (a third return
-    value: `walls.motion.SlidingWalls`)."""
+    ValueError if it slides elements (a third return value: `walls.motion.SlidingWalls`) or, now or later
+    (`_check_off_the_structure`, at every call), moves the structure's vertices (they are the coupling's)."""
     if motion is None:
         return None
+    if isinstance(getattr(motion, "__self__", None), StructureCoupling):
+        raise ValueError("the walls already follow another structure coupling; one coupling per scene")
     out = motion(t0)
     if len(out) != 2:
         raise ValueError("the walls' motion gives element velocities (sliding walls): a structure coupling can "
                          "only run beside a motion of the vertex particles (positions, velocities)")
-    pos, vel = (np.asarray(a, dtype=float) for a in out)
-    pos, vel = pos.reshape(rest.shape), vel.reshape(rest.shape)
-    i = structure_vertices
-    scale = float(np.abs(rest).max()) or 1.0
-    if np.abs(pos[i] - rest[i]).max() > 1e-9 * scale or np.abs(vel[i]).max() > 0.0:
-        raise ValueError("the walls' prescribed motion moves the structure's vertex particles; the coupling sets "
-                         "them: keep the prescribed motion off the structure (a Piston's x_far before it)")
+    pos, vel = (np.asarray(a, dtype=float).reshape(rest.shape) for a in out)
+    _check_off_the_structure(pos, vel, structure_vertices, rest, tol, t0)
     return motion
 
+
+def _check_off_the_structure(pos, vel, structure_vertices, rest, tol, t):
+    """ValueError if the walls' own motion moves the structure's vertex particles at time t (by more than tol)."""
+    i = structure_vertices
+    if np.abs(pos[i] - rest[i]).max() > tol or np.abs(vel[i]).max() > 0.0:
+        raise ValueError(f"the walls' prescribed motion moves the structure's vertex particles (at t = {t:g}); the "
+                         f"coupling sets them: keep the prescribed motion off the structure (a Piston's x_far "
+                         f"before it)")

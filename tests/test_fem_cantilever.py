@@ -113,3 +113,20 @@ def test_pile_tip_deflection_under_uniform_lateral_load_matches_euler_bernoulli(
     assert info["residual"] < 1e-8                                   # one LU solve (measured 7e-10)
     assert 0.0 < tip[0] / w_eb - 1.0 < 0.06
     assert np.all(np.abs(tip[1:]) < 1e-9 * tip[0])
+
+
+def test_first_mode_and_its_modal_fraction():
+    """The first mode satisfies the clamped-free conditions (phi and its slope 0 at the clamp, its curvature 0
+    at the tip, by finite differences) and phi(L) = 2; the modal fraction is 1 for the whole length, rises with
+    depth, and is below 0.1 for the lower half (the tip carries the mode)."""
+    from fem.cantilever import first_mode, modal_fraction
+    L, e = 2.0, 1e-4
+    phi = lambda z: float(first_mode(z, L))  # noqa: E731
+    assert abs(phi(0.0)) < 1e-12 and abs(phi(e) - phi(0.0)) / e < 1e-3
+    assert phi(L) == pytest.approx(2.0, rel=1e-9)
+    curvature = (phi(L) - 2 * phi(L - e) + phi(L - 2 * e)) / e ** 2
+    assert abs(curvature) < 1e-3 * (1.875 / L) ** 2 * 2
+    assert modal_fraction(L, L) == 1.0 and modal_fraction(3 * L, L) == 1.0
+    f = [modal_fraction(d, L) for d in (0.25 * L, 0.5 * L, 0.75 * L)]
+    assert 0 < f[0] < f[1] < f[2] < 1 and f[1] < 0.1
+

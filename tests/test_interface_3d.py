@@ -197,10 +197,11 @@ def test_slab_balance_every_window(scheme):
 
 
 def test_slab_balance_beside_a_piston_and_a_damping_zone():
-    """A piston at the tank's far end (its floor and side walls moving with it up to x = 0.1) and a damping zone
-    over the water beside the coupled slab: the walls' motion keeps moving the vertex particles off the slab
-    (exactly as `Piston` gives them), the slab's follow their path over the window, and the balance holds every window to 1e-12 with
-    the momentum the damping zone took out left aside (`FluidSystem.damping_impulse`, which is not zero)."""
+    """A piston at the tank's far end (its floor and side walls moving with it up to x = 0.1) and a damping zone over
+    the water beside the coupled slab: the walls' motion keeps moving the vertex particles off the slab (exactly
+    as `Piston` gives them), the slab's follow their path over the window, and the balance holds every window to
+    1e-12 with the momentum the damping zone took out left aside (`FluidSystem.damping_impulse`, which is not
+    zero)."""
     from sphcouple import DampingZone, Piston
     from sphcouple.waves import paddle_signal
 
@@ -222,11 +223,19 @@ def test_slab_balance_beside_a_piston_and_a_damping_zone():
 
 def test_a_wall_motion_that_moves_the_structure_is_refused():
     """A piston whose floor motion runs under the slab (x_far beyond it) would move the structure's vertex
-    particles, which the coupling sets: attach refuses it."""
+    particles, which the coupling sets: attach refuses it when it moves them at the start, and the first step
+    that moves them does when a ramp holds it still at the start; a scene built a second time is refused."""
     from sphcouple import Piston
+    from sphcouple.waves import paddle_signal
 
     scene, _, _ = slab_in_tank(0.0333, motion=lambda geo: Piston(geo, 0.4, lambda t: (0.01, 0.0)))
     with pytest.raises(ValueError, match="moves the structure's vertex particles"):
+        scene.build()
+    scene, _, _ = slab_in_tank(0.0333, motion=lambda geo: Piston(geo, 0.4, paddle_signal(0.02, 0.2, ramp=0.4)))
+    sim = scene.build()
+    with pytest.raises(ValueError, match=r"moves the structure's vertex particles \(at t = "):
+        sim.step()
+    with pytest.raises(ValueError, match="already follow this structure coupling"):
         scene.build()
 
 

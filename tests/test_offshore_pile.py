@@ -96,7 +96,7 @@ def test_metrics_on_synthetic_records(rigid):
     """On records made of an incident wave of height 0.056 with a reflected one (K_R 0.1), a force of amplitude
     30 N and a top deflection of 2 mm: the incident height and K_R to 1e-12, the inline amplitude, Morison's
     force of the incident wave and their ratio; elastic: the deflection amplitude, the static deflection from the
-    compliance, their ratio 1.2 and the expected 1 / (1 - (f / f1)^2) at f1 = 5 Hz; the balances."""
+    compliance, their ratio 1.2 and the expected 1 / (1 - (f / f1)^2) at the dry f1 = 6 Hz; the balances."""
     sim, geom = _synthetic(rigid)
     m = pile.metrics(sim, geom)
     assert m["incident_height"] == pytest.approx(0.056, rel=1e-12)
@@ -112,8 +112,41 @@ def test_metrics_on_synthetic_records(rigid):
     if not rigid:
         assert m["pile_top_deflection_amplitude"] == pytest.approx(2e-3, rel=1e-12)
         assert m["static_deflection_ratio"] == pytest.approx(1.2, rel=1e-12)
-        expected = 1 / (1 - (1 / (1.6 * 5.0)) ** 2)
+        expected = 1 / (1 - (1 / (1.6 * 6.0)) ** 2)
         assert m["dynamic_amplification_expected"] == pytest.approx(expected, rel=1e-12)
         assert m["dynamic_amplification_error"] == pytest.approx(1.2 / expected - 1, rel=1e-12)
         assert m["balance_mesh_vs_fluid"] == 0.0 and m["balance_fluid_vs_walls"] == 0.0
         assert m["work_relative_difference"] == 0.0
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--rows", "6"], "too few"),
+    (["--diameter", "0.2"], "not thicker than the kernel support 2h"),
+    (["--width", "0.7"], "between the pile and a side wall"),
+    (["--pile-distance", "0.4"], "within its stroke and 2h"),
+    (["--gap", "0.05"], "damping zone within 2h of the pile"),
+    (["--window-steps", "0"], "at least 1"),
+])
+def test_layouts_the_case_cannot_measure_are_refused(args, message, capsys):
+    """Usage errors before anything is built: a pile thinner than 2h or closer than 2h to a side wall, gauges
+    within the paddle's stroke, the beach on the pile, no fluid step in a window."""
+    with pytest.raises(SystemExit):
+        pile.main(args)
+    assert message in capsys.readouterr().err
+
+
+def test_an_undisturbed_run_of_another_flume_is_refused(tmp_path, capsys):
+    """--undisturbed must name the summary.json of a completed --no-pile run of the same flume."""
+    import json
+
+    path = tmp_path / "summary.json"
+    params = dict(depth=0.5, period=1.6, wave_height=0.06, rows=7, width=1.0, pile_distance_wavelengths=0.75,
+                  beach_wavelengths=0.75, gap_wavelengths=0.25, h_over_dx=2.0)
+    for summary, message in (({"status": "complete", "metrics": {}, "parameters": params}, "not the summary of"),
+                             ({"status": "complete", "metrics": {"gpile_height": 0.06},
+                               "parameters": dict(params, period=2.0)}, "period 2.0 (here 1.6)"),
+                             ({"metrics": {}}, "not a summary.json")):
+        path.write_text(json.dumps(summary))
+        with pytest.raises(SystemExit):
+            pile.main(["--undisturbed", str(path)])
+        assert message in capsys.readouterr().err

@@ -125,8 +125,9 @@ def _pile_foot(dx, radius=0.2, centre=(1.0, 0.5)):
 
 def test_a_floor_with_a_hole_is_the_rectangle_less_the_polygon():
     """add_rectangle(holes=) round a pile's foot: its area is the rectangle's less the rim polygon's to 1e-12, no
-    element lies inside the rim, every rim chord is an element edge, every edge <= dx, the normals are +z; a pile
-    standing in the hole closes the foot (the pile's rim is no free edge)."""
+    element lies inside the rim, every rim chord is an element edge, every edge <= a cell's diagonal (as on the
+    grid without a hole), the triangles more than a cell from the rim are the grid's own, the normals are +z; a
+    pile standing in the hole closes the foot (the pile's rim is no free edge)."""
     dx = 0.1
     rim = _pile_foot(dx)
     g = SurfaceGeometry().add_rectangle((0, 0, 0), (3, 0, 0), (0, 1, 0), dx, name="floor", holes=[rim]).finish()
@@ -135,7 +136,11 @@ def test_a_floor_with_a_hole_is_the_rectangle_less_the_polygon():
     assert g.areas.sum() == pytest.approx(3.0 - polygon, rel=1e-12)
     assert np.all(np.hypot(g.centres[:, 0] - 1.0, g.centres[:, 1] - 0.5) > 0.2 * math.cos(math.pi / len(rim)))
     corners = g.corners()
-    assert np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).max() <= dx * (1 + 1e-12)
+    assert np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).max() <= math.sqrt(2) * dx * (1 + 1e-12)
+    plain = SurfaceGeometry().add_rectangle((0, 0, 0), (3, 0, 0), (0, 1, 0), dx).finish()
+    far = lambda g: {tuple(sorted(map(tuple, np.round(c, 9)))) for c in g.corners()  # noqa: E731
+                     if np.hypot(*(c.mean(axis=0)[:2] - (1.0, 0.5))) > 0.2 + 2 * dx}
+    assert far(g) == far(plain)
     assert np.allclose(g.normals, (0, 0, 1))
     edges = {tuple(sorted((tuple(np.round(a, 12)), tuple(np.round(b, 12))))) for c in corners
              for a, b in ((c[0], c[1]), (c[1], c[2]), (c[2], c[0]))}

@@ -117,11 +117,14 @@ class SurfaceGeometry(ElementCounts):
         ceil(|edge|/dx) x ceil(|edge|/dx) cells, each split into two triangles by the same diagonal (as the faces of
         `add_box`); the fluid on the side of edge_u x edge_v ("normal") or the other ("opposite").
 
-        `holes`: closed polygons (each (P, 3) points in the plane, inside the parallelogram, edges <= dx), left
-        out of the wall: the foot of a pile standing on a floor (its rim, so that no wall lies under the pile:
-        a floor under it would count the pile's inside twice in gamma). The grid points inside a hole or within
-        0.6 of a grid cell's side of its rim are dropped and the rest, with the rims, Delaunay-triangulated; a rim
-        edge that the triangulation does not keep (a rim too coarse for the grid) is refused. Returns self."""
+        `holes`: closed polygons (each (P, 3) distinct points in the plane, inside the parallelogram and at least
+        0.6 of a grid cell's side from its edges, rim edges of about the grid's spacing or less), left out of the
+        wall: the foot of a pile standing on a floor (its rim, so that no wall lies under the pile: a floor under
+        it would count the pile's inside twice in gamma). The grid points inside a hole or within 0.6 of a grid
+        cell's side of its rim are dropped and the rest, with the rims, Delaunay-triangulated, the grid sheared
+        by 1e-3 of a cell for it so that every whole cell keeps the grid's own diagonal (away from the holes the
+        wall is the one without them); edges longer than a cell's diagonal are then split. A rim edge that the
+        triangulation does not keep (a rim too coarse for the grid) is refused. Returns self."""
         _check_dx(dx)
         if fluid_side not in ("normal", "opposite"):
             raise ValueError(f"fluid_side must be 'normal' or 'opposite', got {fluid_side!r}")
@@ -137,8 +140,9 @@ class SurfaceGeometry(ElementCounts):
         quads = np.stack([g[:-1, :-1], g[1:, :-1], g[1:, 1:], g[:-1, 1:]], axis=-1).reshape(-1, 4)
         tri = _split_quads(quads)  # counter-clockwise in (u, v): normal along u x v
         if len(holes):
-            points, tri = _punch_holes(points, c, u, v, min(np.linalg.norm(u) / nu, np.linalg.norm(v) / nv), holes)
-            points, tri = _refine(points, tri, dx)[:2]
+            cell = (np.linalg.norm(u) / nu, np.linalg.norm(v) / nv)
+            points, tri = _punch_holes(points, c, u, v, cell, holes)
+            points, tri = _refine(points, tri, math.hypot(*cell) * (1 + 1e-9))[:2]
         return self._add(_Part(points, tri if fluid_side == "normal" else tri[:, ::-1], dx), name)
 
     def add_box(self, lower, upper, dx, fluid_inside=True, name=None):
@@ -653,13 +657,15 @@ def _zip_layers(lower, extras, upper, pos):
     return out
 
 
-def _punch_holes(points, corner, u, v, spacing, holes):
-    """(points, triangles counter-clockwise in (u, v)) of the parallelogram's grid `points` with the polygons
-    `holes` left out (`SurfaceGeometry.add_rectangle`)."""
+def _punch_holes(points, corner, u, v, cell, holes):
+    """(points, triangles counter-clockwise in (u, v)) of the parallelogram's grid `points` (cells of sides `cell`)
+    with the polygons `holes` left out (`SurfaceGeometry.add_rectangle`)."""
     from scipy.spatial import Delaunay
 
-    frame = np.linalg.pinv(np.column_stack([u, v]))  # (2, 3): a point's (s, t), scaled back to lengths below
+    spacing = min(cell)
     lengths = np.array([np.linalg.norm(u), np.linalg.norm(v)])
+    frame = np.linalg.pinv(np.column_stack([u, v]))  # a point's (s, t) in [0, 1]^2, times `lengths` below
+    normal = np.cross(u, v) / np.linalg.norm(np.cross(u, v))
     st = lambda x: ((np.asarray(x, dtype=float) - corner) @ frame.T) * lengths  # noqa: E731
     grid = st(points)
     keep = np.ones(len(grid), dtype=bool)
@@ -668,17 +674,31 @@ def _punch_holes(points, corner, u, v, spacing, holes):
         hole = np.asarray(hole, dtype=float)
         if hole.ndim != 2 or hole.shape[1] != 3 or len(hole) < 3:
             raise ValueError(f"a hole is a closed polygon of (P >= 3, 3) points, got shape {hole.shape}")
-        normal = np.cross(u, v) / np.linalg.norm(np.cross(u, v))
         off = np.abs((hole - corner) @ normal).max()
         rim = st(hole)
-        if off > 1e-9 * lengths.max() or np.any(rim < -1e-9) or np.any(rim > lengths + 1e-9):
-            raise ValueError(f"a hole's points must lie in the rectangle (off its plane by up to {off:.3g}, or "
-                             f"outside it)")
+        margin = np.min(np.concatenate([rim, lengths - rim]))
+        if off > 1e-9 * lengths.max() or margin < 0.6 * spacing:
+            raise ValueError(f"a hole's points must lie in the rectangle's plane (off by up to {off:.3g}) and at "
+                             f"least 0.6 of a grid cell ({0.6 * spacing:.4g}) inside its edges (the nearest is "
+                             f"{margin:.4g} from one): move the hole or split the rectangle")
+        sides = np.linalg.norm(rim - np.roll(rim, -1, axis=0), axis=1)
+        if sides.min() <= 1e-9 * lengths.max():
+            raise ValueError("a hole's rim repeats a point (give each corner once; the polygon closes itself)")
         keep &= ~_inside_polygon(grid, rim) & (_distance_to_polygon(grid, rim) > 0.6 * spacing)
         rims.append(rim)
     kept = np.flatnonzero(keep)
     pts2 = np.concatenate([grid[kept], *rims])
-    tri = Delaunay(pts2).simplices
+    n_real = len(pts2)
+    # a frame of points one cell outside: the rectangle's edges are then inside the triangulation (collinear
+    # points on its hull would give flat triangles); triangles that use the frame are dropped
+    counts = np.round(lengths / np.asarray(cell)).astype(int)
+    i, j = np.meshgrid(np.arange(-1, counts[0] + 2), np.arange(-1, counts[1] + 2), indexing="ij")
+    ring = (i == -1) | (j == -1) | (i == counts[0] + 1) | (j == counts[1] + 1)
+    frame = np.column_stack([i[ring] * cell[0], j[ring] * cell[1]])
+    sheared = np.concatenate([pts2, frame])
+    sheared[:, 0] -= 1e-3 * cell[0] / cell[1] * sheared[:, 1]  # each cell's (0, 0)-(1, 1) diagonal the shorter
+    tri = Delaunay(sheared).simplices
+    tri = tri[np.all(tri < n_real, axis=1)]
     centroid = pts2[tri].mean(axis=1)
     out = np.zeros(len(tri), dtype=bool)
     for rim in rims:
@@ -697,6 +717,7 @@ def _punch_holes(points, corner, u, v, spacing, holes):
                              f"give the rim edges of about the grid's spacing {spacing:.4g} or less")
         start += n
     xyz = np.concatenate([np.asarray(points)[kept], *[np.asarray(h, dtype=float) for h in holes]])
+    _check_not_degenerate(xyz, tri)
     return xyz, tri.astype(np.int64)
 
 

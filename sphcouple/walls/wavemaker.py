@@ -7,12 +7,11 @@ a flap (the end wall turns about a hinge).
 
 Piston:
 
-Every vertex left of `x_far` (2-D or 3-D) moves by X(t) s(x), s(x) = (x_far - x) / (x_far - x0) clipped to [0, 1], x0 the
-piston's rest position (the leftmost vertices): the piston wall itself by X, the floor's vertices in proportion,
-so that no element ends at the moving corner and none is uncovered (in 3-D the side walls' too); the floor's
-elements change length (area) evenly
-and its vertex masses follow them (`WallSystem._follow_measures`). The floor moves along itself, and
-the piston's work on the water is -sum F_s . v_s (docs/walls.md "Moving walls").
+Every vertex left of `x_far` (2-D or 3-D) moves by X(t) s(x), s(x) = (x_far - x) / (x_far - x0) clipped to [0, 1],
+x0 the piston's rest position (the leftmost vertices): the piston wall itself by X, the floor's vertices in
+proportion, so that no element ends at the moving corner and none is uncovered (in 3-D the side walls' too); the
+floor's elements change length (area) evenly and its vertex masses follow them (`WallSystem._follow_measures`). The
+floor moves along itself, and the piston's work on the water is -sum F_s . v_s (docs/walls.md "Moving walls").
 
 Flap: the vertices of the end wall above the hinge (x at the hinge's, y above it) turn about the hinge by
 theta(t) = atan(X(t) / height), so that the paddle's horizontal displacement at `height` above the hinge (the
