@@ -29,7 +29,8 @@ explicit`.
 Probes: `t`, `force_x`, `force_y` (the sum of F_s over the pile's elements: the fluid's force on the pile, N),
 `top_ux`, `top_uy` (the pile's displacement at its top centre; 0 when rigid), the gauges `gXXX_h` (water height at
 XXX/100 wavelengths upstream of the pile, on the centre line, and `gside_h` abreast of it between pile and side
-wall; `gpile_h` at its axis without the pile), and the coupling's balance columns.
+wall; `gpile_h` at its axis without the pile), and the coupling's balance columns. `offshore_pile.png`: the top
+layer of the water seen from above, and force_x with the nearest upstream gauge against time (`--no-plot`: none).
 
 Metrics (summary.json), over the periods after the wave front (group velocity, after the ramp) has passed the pile
 by one period:
@@ -270,6 +271,46 @@ def metrics(sim, geom, undisturbed=None):
     return out
 
 
+def plot(positions, history, geom, path):
+    """Two panels: the free surface seen from above (in cells of about 2 dx, each holding some four lattice
+    columns, the highest particle's height + dx/2 above the still water; the pile's foot circle, the gauges), and
+    force_x with the upstream gauge nearest the pile against time."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x, dx, d = np.asarray(positions), geom["dx"], geom["depth"]
+    edges = [np.linspace(0.0, length, max(1, round(length / (2.0 * dx))) + 1) for length in (geom["W"], geom["width"])]
+    i = np.clip(np.searchsorted(edges[0], x[:, 0]) - 1, 0, len(edges[0]) - 2)
+    j = np.clip(np.searchsorted(edges[1], x[:, 1]) - 1, 0, len(edges[1]) - 2)
+    top = np.full((len(edges[0]) - 1, len(edges[1]) - 1), -np.inf)
+    np.maximum.at(top, (i, j), x[:, 2])
+    eta = np.where(np.isfinite(top), top + 0.5 * dx - d, np.nan)
+    lim = max(float(np.nanpercentile(np.abs(eta), 98)), 1e-6)  # the wave's scale, not a stray drop's
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(10, 6.5), gridspec_kw={"height_ratios": [1.4, 1]})
+    mesh = ax.pcolormesh(edges[0], edges[1], eta.T, cmap="coolwarm", vmin=-lim, vmax=lim)
+    if "gpile" not in geom["gauges"]:
+        ax.add_patch(plt.Circle(tuple(geom["axis"]), 0.5 * geom["diameter"], color="k", fill=False, lw=1.2))
+    for gx, gy in geom["gauges"].values():
+        ax.plot(gx, gy, "k+", ms=6)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    fig.colorbar(mesh, ax=ax, label="free surface above still water (m)", shrink=0.8)
+    t = np.asarray(history["t"])
+    bx.plot(t, history["force_x"], "r-", lw=1.0, label="force_x on the pile (N)")
+    near = f"g{min(UPSTREAM):03d}"
+    bx2 = bx.twinx()
+    bx2.plot(t, np.asarray(history[f"{near}_h"]) - d, "b-", lw=0.8, label=f"{near}: water height - d (m)")
+    bx.axvline(analysis_start(geom), color="0.5", ls=":", lw=1)
+    bx.set_xlabel("t (s)")
+    bx.set_ylabel("force_x (N)", color="r")
+    bx2.set_ylabel("water height - d (m)", color="b")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 MATCHED = ("depth", "period", "wave_height", "rows", "width", "pile_distance_wavelengths", "beach_wavelengths",
            "gap_wavelengths", "h_over_dx")  # what a --no-pile run must share with the pile's
 
@@ -351,6 +392,7 @@ def main(argv=None):
                         help="elastic pile: implicit (IQN-ILS) or explicit windows (default implicit)")
     parser.add_argument("--tolerance", type=positive, default=1e-2,
                         help="implicit windows: relative tolerance on the window's motion (default 1e-2)")
+    parser.add_argument("--no-plot", action="store_true", help="do not write offshore_pile.png")
     parser.add_argument("--undisturbed", default=None, metavar="SUMMARY",
                         help="summary.json of a --no-pile run of the same flume: Morison's wave")
     a = parser.parse_args(argv)
@@ -379,7 +421,9 @@ def main(argv=None):
                       "coupling_window": geom["window"]} if "E" in geom else {}))
     summary = run_case(sim, **run_options(a), case="offshore_pile", parameters=params,
                        probe_every=a.probe_every or a.period / 40, snapshot_every=a.snapshot_every or a.t_end / 8,
-                       metrics=lambda s: metrics(s, geom, undisturbed))
+                       metrics=lambda s: metrics(s, geom, undisturbed),
+                       plots=None if a.no_plot else
+                       lambda s, w: plot(s.positions, s.probe_history, geom, w.add_file("offshore_pile.png")))
     if summary["status"] == "complete":
         m = summary["metrics"]
         what = "no pile" if a.no_pile else ("rigid" if geom["rigid"] else "elastic")

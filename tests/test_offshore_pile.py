@@ -150,3 +150,13 @@ def test_an_undisturbed_run_of_another_flume_is_refused(tmp_path, capsys):
         with pytest.raises(SystemExit):
             pile.main(["--undisturbed", str(path)])
         assert message in capsys.readouterr().err
+
+
+def test_plot_writes_the_surface_and_the_force(tmp_path):
+    """`plot` draws the free surface from above and the force record from a state and its probes."""
+    sim, geom = _synthetic(True)
+    rng = np.random.default_rng(0)
+    geom["dx"] = 0.0667
+    x = rng.uniform((0.0, 0.0, 0.0), (geom["W"], geom["width"], geom["depth"]), (2000, 3))
+    pile.plot(x, sim.probe_history, geom, tmp_path / "offshore_pile.png")
+    assert (tmp_path / "offshore_pile.png").stat().st_size > 10_000
