@@ -70,19 +70,13 @@ from sphcouple.probes import Energies, MassBalance, MaxSpeed  # noqa: E402
 from sphcouple.walls.surface import cyclic_quads  # noqa: E402
 from sphcouple.runner import case_arguments, command_line, metric_text, positive, run_case, run_options  # noqa: E402
 from sphcouple.wave_analysis import harmonics, incident_reflected, morison_amplitude  # noqa: E402
-from sphcouple.waves import paddle_signal, piston_height_per_stroke, wavenumber  # noqa: E402
+from sphcouple.waves import group_velocity, paddle_signal, piston_wave  # noqa: E402
 
 UPSTREAM = (45, 35, 20)          # gauges at these hundredths of a wavelength upstream of the pile's axis
 PILE_FACES, PILE_LAYERS = 3, 8   # fem.mesh.cylinder's n_radial (8 n faces round) and n_height
 PILE_NU = 0.3
 WALL_HEIGHT, PILE_HEIGHT = 2.0, 2.0  # in depths: 2h above the crest at the coarsest rows
 MIN_ROWS = 7
-
-
-def wave(depth, period, height):
-    """(k, L, omega, stroke S) of the target wave."""
-    k = wavenumber(period, depth)
-    return k, 2.0 * math.pi / k, 2.0 * math.pi / period, height / piston_height_per_stroke(k * depth)
 
 
 def pile_mesh(diameter, height, axis):
@@ -138,7 +132,7 @@ def build(depth=0.5, period=1.6, height=0.06, rows=7, width=1.0, diameter=0.3, p
           h_over_dx=2.0, coupling="implicit", tolerance=1e-2):
     """(scene, geometry dict) of the flume; `pile_distance`, `beach` and `gap` (from the pile to the beach) in
     wavelengths."""
-    k, L, omega, stroke = wave(depth, period, height)
+    k, L, omega, stroke = piston_wave(depth, period, height)
     dx = depth / (rows + 0.5)
     _, d = aligned(depth, dx)
     xp = pile_distance * L
@@ -190,9 +184,7 @@ def build(depth=0.5, period=1.6, height=0.06, rows=7, width=1.0, diameter=0.3, p
 def analysis_start(geom):
     """The time from which the pile sees the developed wave: the ramp (2 periods), the front's travel to the pile
     at the group velocity, and one period more."""
-    kd = geom["k"] * geom["depth"]
-    c_group = 0.5 * geom["L"] / geom["period"] * (1.0 + 2.0 * kd / math.sinh(2.0 * kd))
-    return 3.0 * geom["period"] + geom["axis"][0] / c_group
+    return 3.0 * geom["period"] + geom["axis"][0] / group_velocity(geom["k"], geom["depth"], geom["period"])
 
 
 def static_compliance(structure, axis, top, k, depth):
@@ -319,7 +311,7 @@ def check_layout(parser, a):
     """Usage errors for a flume the case cannot measure: a pile thinner than the kernel support 2h (3-D walls
     have no thin-wall rule) or closer than 2h to a side wall, upstream gauges within 2h of the paddle's stroke, a
     floor motion (2 D before the pile) that starts behind the paddle, a pile within 2h of the beach."""
-    k, L, _, stroke = wave(a.depth, a.period, a.wave_height)
+    k, L, _, stroke = piston_wave(a.depth, a.period, a.wave_height)
     dx = a.depth / (a.rows + 0.5)
     support = 2.0 * a.h_over_dx * dx
     xp = a.pile_distance * L

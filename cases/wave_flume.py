@@ -43,23 +43,17 @@ from sphcouple.probes import Energies, MassBalance, MaxSpeed  # noqa: E402
 from sphcouple.runner import case_arguments, command_line, metric_text, positive, run_case, run_options  # noqa: E402
 from sphcouple.walls.geometry2d import WallGeometry  # noqa: E402
 from sphcouple.wave_analysis import harmonics, incident_reflected  # noqa: E402
-from sphcouple.waves import (URSELL_LIMIT, paddle_signal, piston_height_per_stroke,  # noqa: E402
-                             piston_second_order_amplitude, ursell_number, wavenumber)
+from sphcouple.waves import (URSELL_LIMIT, group_velocity, paddle_signal, piston_second_order_amplitude,  # noqa: E402
+                             piston_wave, ursell_number)
 
 GAUGES = (50, 100, 125, 150, 200)       # hundredths of a wavelength from the paddle
 ANALYSED = ("g100", "g125", "g150")     # the gauges of the height and the reflection analysis
 MIN_ROWS = 8
 
 
-def wave(depth, period, height):
-    """(k, L, omega, stroke S) of the target wave."""
-    k = wavenumber(period, depth)
-    return k, 2.0 * math.pi / k, 2.0 * math.pi / period, height / piston_height_per_stroke(k * depth)
-
-
 def build(depth=0.5, period=1.6, height=0.06, rows=14, length=4.5, beach=1.5, h_over_dx=2.0, second_order=False):
     """(scene, geometry dict) of the flume; `second_order` adds Madsen's second paddle harmonic."""
-    k, L, omega, stroke = wave(depth, period, height)
+    k, L, omega, stroke = piston_wave(depth, period, height)
     second = piston_second_order_amplitude(height, k, depth) if second_order else 0.0
     dx = depth / (rows + 0.5)
     _, d = aligned(depth, dx)
@@ -78,10 +72,8 @@ def build(depth=0.5, period=1.6, height=0.06, rows=14, length=4.5, beach=1.5, h_
 def analysis_start(geom):
     """The time from which the gauges see the developed wave: the ramp (2 periods), the front's travel to the
     farthest analysed gauge at the group velocity, and one period more."""
-    kd = geom["k"] * geom["depth"]
-    c_group = 0.5 * geom["L"] / geom["period"] * (1.0 + 2.0 * kd / math.sinh(2.0 * kd))
     far = max(geom["gauges"][g] for g in ANALYSED)
-    return 3.0 * geom["period"] + far / c_group
+    return 3.0 * geom["period"] + far / group_velocity(geom["k"], geom["depth"], geom["period"])
 
 
 def metrics(sim, geom):

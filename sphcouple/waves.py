@@ -31,7 +31,7 @@ G = 9.81
 URSELL_LIMIT = 8.0 * math.pi**2 / 3.0
 
 __all__ = ["wavenumber", "piston_height_per_stroke", "flap_height_per_stroke", "piston_second_order_amplitude",
-           "ursell_number", "URSELL_LIMIT", "paddle_signal"]
+           "ursell_number", "URSELL_LIMIT", "paddle_signal", "piston_wave", "group_velocity"]
 
 
 def wavenumber(period, depth, g=G):
@@ -55,6 +55,20 @@ def piston_height_per_stroke(kd):
     """H / S of a piston wavemaker at relative depth kd (module docstring)."""
     _check_kd(kd)
     return 2.0 * (math.cosh(2.0 * kd) - 1.0) / (math.sinh(2.0 * kd) + 2.0 * kd)
+
+
+def piston_wave(depth, period, height):
+    """(k, L, omega, S) of the target wave of a piston flume: the wavenumber (`wavenumber`), the wavelength, the
+    frequency and the piston stroke for the height (`piston_height_per_stroke`)."""
+    k = wavenumber(period, depth)
+    return k, 2.0 * math.pi / k, 2.0 * math.pi / period, height / piston_height_per_stroke(k * depth)
+
+
+def group_velocity(k, depth, period):
+    """c_g = (L / 2T) (1 + 2kd / sinh 2kd) (m/s) of the linear wave of wavenumber k and `period` in `depth`: the
+    speed a wave front travels (Dean & Dalrymple 1991, section 4.6)."""
+    kd = k * depth
+    return 0.5 * (2.0 * math.pi / k) / period * (1.0 + 2.0 * kd / math.sinh(2.0 * kd))
 
 
 def flap_height_per_stroke(kd):

@@ -12,7 +12,7 @@ from fem.cantilever import static_tip_deflection
 from sphcouple import Piston
 from sphcouple.walls.surface import cyclic_quads
 from sphcouple.wave_analysis import morison_amplitude
-from sphcouple.waves import paddle_signal
+from sphcouple.waves import paddle_signal, piston_wave
 from test_waves import _case
 
 pile = _case("offshore_pile")
@@ -69,7 +69,7 @@ def test_static_compliance_against_beam_theory():
 def _synthetic(rigid, amplitude=0.028, reflection=0.1, force=30.0, top=2e-3):
     """A fake finished run of the flume (probe records of the module docstring) and its geometry dict."""
     depth, period, D = 0.5, 1.6, 0.3
-    k, L, omega, stroke = pile.wave(depth, period, 0.06)
+    k, L, omega, stroke = piston_wave(depth, period, 0.06)
     xp = 0.75 * L
     gauges = {f"g{g:03d}": (xp - g / 100 * L, 0.5) for g in pile.UPSTREAM}
     gauges["gside"] = (xp, 0.8)

@@ -213,3 +213,16 @@ def test_morison_amplitude_against_quadrature_of_its_integral():
     with pytest.raises(ValueError, match="diameter must be a positive number"):
         morison_amplitude(a, 2.0, 4.0, depth, 0.0)
 
+
+
+def test_group_velocity_limits_and_the_flume_wave():
+    """group_velocity is half the phase speed in deep water (1e-6) and the phase speed in shallow water (1e-3), and
+    piston_wave gives back linear dispersion and Biesel's stroke for its height (1e-12)."""
+    from sphcouple.waves import group_velocity, piston_wave
+    for depth, share in ((50.0, 0.5), (0.002, 1.0)):  # kd 1e2 and 0.045: c_g / c = 1 - (kd)^2 / 3 + ...
+        k = wavenumber(2.0, depth)
+        c = 2.0 * math.pi / k / 2.0
+        assert group_velocity(k, depth, 2.0) == pytest.approx(share * c, rel=1e-6 if share == 0.5 else 1e-3)
+    k, L, omega, stroke = piston_wave(0.5, 1.6, 0.06)
+    assert omega ** 2 == pytest.approx(G * k * math.tanh(k * 0.5), rel=1e-12) and L == 2 * math.pi / k
+    assert stroke * piston_height_per_stroke(k * 0.5) == pytest.approx(0.06, rel=1e-12)

@@ -46,7 +46,7 @@ from numba import njit
 from scipy.spatial import cKDTree
 
 from .counts import ElementCounts
-from .fit import _point
+from .fit import _point, inside_polygon
 
 _QUAD_HALVES = (((0, 1, 2), ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0))),
                 ((0, 2, 3), ((0.0, 0.0), (1.0, 1.0), (0.0, 1.0))))
@@ -684,7 +684,7 @@ def _punch_holes(points, corner, u, v, cell, holes):
         sides = np.linalg.norm(rim - np.roll(rim, -1, axis=0), axis=1)
         if sides.min() <= 1e-9 * lengths.max():
             raise ValueError("a hole's rim repeats a point (give each corner once; the polygon closes itself)")
-        keep &= ~_inside_polygon(grid, rim) & (_distance_to_polygon(grid, rim) > 0.6 * spacing)
+        keep &= ~inside_polygon(rim, grid) & (_distance_to_polygon(grid, rim) > 0.6 * spacing)
         rims.append(rim)
     kept = np.flatnonzero(keep)
     pts2 = np.concatenate([grid[kept], *rims])
@@ -702,7 +702,7 @@ def _punch_holes(points, corner, u, v, cell, holes):
     centroid = pts2[tri].mean(axis=1)
     out = np.zeros(len(tri), dtype=bool)
     for rim in rims:
-        out |= _inside_polygon(centroid, rim)
+        out |= inside_polygon(rim, centroid)
     tri = tri[~out]
     a, b, c = pts2[tri[:, 0]], pts2[tri[:, 1]], pts2[tri[:, 2]]
     flip = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]) < 0
@@ -719,18 +719,6 @@ def _punch_holes(points, corner, u, v, cell, holes):
     xyz = np.concatenate([np.asarray(points)[kept], *[np.asarray(h, dtype=float) for h in holes]])
     _check_not_degenerate(xyz, tri)
     return xyz, tri.astype(np.int64)
-
-
-def _inside_polygon(p, polygon):
-    """Mask of the 2-D points p (N, 2) inside the closed polygon (P, 2) (even-odd rule)."""
-    inside = np.zeros(len(p), dtype=bool)
-    q = np.roll(polygon, -1, axis=0)
-    for (x0, y0), (x1, y1) in zip(polygon, q):
-        cross = (y0 > p[:, 1]) != (y1 > p[:, 1])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = x0 + (p[:, 1] - y0) * (x1 - x0) / (y1 - y0)
-        inside ^= cross & (p[:, 0] < x)
-    return inside
 
 
 def _distance_to_polygon(p, polygon):
