@@ -200,13 +200,15 @@ class FluidSystem:
             self.walls.kappa = self.lattice_factor
 
     def sort(self):
-        """Rebuild the cell list and permute every state array into cell order (no allocation)."""
+        """Rebuild the cell list and permute every state array into cell order (no allocation); returns the order
+        (new particle i is old particle order[i])."""
         order = self.cells.update(self.pos, self.walls.bounds() if self.walls is not None else None)
         for name in self._permuted:
             src, dst = getattr(self, name), self._spare[name]
             (gather_rows if src.ndim == 2 else gather)(src, order, dst)
             setattr(self, name, dst)
             self._spare[name] = src
+        return order
 
     def apply_damping(self, dt):
         """v <- v exp(-sigma(x) dt) in the damping zone (`effects.DampingZone`); no-op without the effect. The

@@ -13,7 +13,9 @@ With walls whose `min_distance` is set (off by default), a particle that would c
 during the drift loses its normal velocity relative to it first (`walls.keep_out`).
 
 The mid-step density evaluation reuses the cell list of r^n (cells carry a skin, and dt keeps the relative
-motion within it). An earlier one-evaluation variant that kicked rho and v together grew acoustic modes by
+motion within it). With walls that allow it (`WallSystem.reuses_pairs`: 3-D) the walls' pair table is built once
+a step, at r^(n+1) before the continuity evaluation, which takes the mean of the tables at r^n and r^(n+1) for the
+mid-step (`walls.step_pairs`: still second order). An earlier one-evaluation variant that kicked rho and v together grew acoustic modes by
 |lambda| = 1 + O((omega dt)^4) per step (1.027 at omega dt = 0.5); `tests/test_integrator.py` checks both the
 amplification and a quiescent box at rest.
 """
@@ -104,7 +106,13 @@ class KickDriftKick:
         """Advance the fluid (and its prescribed walls) from time t by dt."""
         half = 0.5 * dt
         walls = fluid.walls
+        one_table = walls is not None and walls.one_table
         kick(fluid.vel, fluid.acc, half)
+        if one_table:  # the pairs at the end positions first (`walls.step_pairs`)
+            walls.keep_current(fluid)
+            advance(fluid.pos_mid, fluid.pos, fluid.vel, dt)
+            walls.move_to(t + dt)
+            walls.pair_ahead(fluid, fluid.pos_mid)
         advance(fluid.pos_mid, fluid.pos, fluid.vel, half)
         if walls is not None:
             walls.move_to(t + half)
@@ -115,7 +123,9 @@ class KickDriftKick:
         drift(fluid.pos, fluid.vel, dt, fluid.periodic, fluid.box_lower, fluid.box_length)
         if walls is not None:
             walls.move_to(t + dt)
-        fluid.sort()
+        order = fluid.sort()
+        if one_table:
+            walls.adopt_ahead(fluid, order)
         fluid.apply_shifting()
         advance(fluid.vel_pred, fluid.vel, fluid.acc, half)
         fluid.compute_acceleration(fluid.vel_pred, fluid.rho)

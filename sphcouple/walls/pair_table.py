@@ -11,8 +11,15 @@ are start[a] <= p < end[a], in the order the cell tables give them, so every sum
     elem[p] = s,  shift[p] = k (the segment of a's cell whose image shift brings s next to a),
     integral[p] = I_as (without the lattice factor),  deficit[p] = D_as,
 
-and the same pairs by element for the gather loops of the reactions (`by_element_start`, `by_element_pair`).
+and the same pairs by element for the gather loops of the reactions (`e_first`, `e_pair`, `owner`).
 Only pairs with I_as or D_as non-zero are kept: the others add nothing to any sum.
+
+The cell tables visit a's neighbour cells in increasing cell order and each cell's elements in increasing index,
+so each row is in increasing (element cell, element) order whichever cell a lies in: on the same grid, with the
+elements where they were, a build for other particle positions finds a's pairs in the same order. `gather` can
+therefore carry a table to a new particle order (after a sort) and give the rows a build at the new order would
+give, to the bit (`walls.step_pairs`: one table a step instead of two), and `merge_halves` joins two tables into
+one whose sums are the mean of theirs.
 """
 import numpy as np
 from numba import njit, prange
@@ -95,6 +102,66 @@ def pair_owners(start, end, owner):
             owner[p] = a
 
 
+@njit(cache=True)
+def row_starts(count_of, start):
+    """start[0] = 0, start[i + 1] = start[i] + count_of(i) for the rows of a table to be filled."""
+    start[0] = 0
+    for i in range(start.shape[0] - 1):
+        start[i + 1] = start[i] + count_of[i]
+
+
+@njit(cache=True, parallel=True)
+def gather_rows_of(order, src_start, src_end, src_elem, src_integral, src_deficit, start, elem, shift, integral,
+                   deficit, end):
+    """Row i = the source's row order[i] (its pairs in their order; shift 0: a domain with no periodic axis, where
+    every segment's image shift is zero)."""
+    for i in prange(order.shape[0]):
+        a = order[i]
+        p = start[i]
+        for q in range(src_start[a], src_end[a]):
+            elem[p] = src_elem[q]
+            shift[p] = 0
+            integral[p] = src_integral[q]
+            deficit[p] = src_deficit[q]
+            p += 1
+        end[i] = p
+
+
+@njit(cache=True, parallel=True)
+def merge_rows(a_start, a_end, a_elem, a_shift, a_integral, a_deficit, b_start, b_end, b_elem, b_shift, b_integral,
+               b_deficit, start, elem, shift, integral, deficit, end):
+    """Row i = row i of table a then row i of table b, every integral and deficit halved."""
+    for i in prange(end.shape[0]):
+        p = start[i]
+        for q in range(a_start[i], a_end[i]):
+            elem[p] = a_elem[q]
+            shift[p] = a_shift[q]
+            integral[p] = 0.5 * a_integral[q]
+            deficit[p] = 0.5 * a_deficit[q]
+            p += 1
+        for q in range(b_start[i], b_end[i]):
+            elem[p] = b_elem[q]
+            shift[p] = b_shift[q]
+            integral[p] = 0.5 * b_integral[q]
+            deficit[p] = 0.5 * b_deficit[q]
+            p += 1
+        end[i] = p
+
+
+@njit(cache=True, parallel=True)
+def row_lengths(start, end, out):
+    """out[a] = end[a] - start[a]."""
+    for a in prange(end.shape[0]):
+        out[a] = end[a] - start[a]
+
+
+@njit(cache=True, parallel=True)
+def gathered_lengths(order, start, end, out):
+    """out[i] = the length of row order[i]."""
+    for i in prange(order.shape[0]):
+        out[i] = end[order[i]] - start[order[i]]
+
+
 def _room(buffer, n):
     """buffer when it holds n entries, else a new one of max(n, 1.5 x) entries (its values are rewritten)."""
     if buffer.shape[0] >= n:
@@ -116,6 +183,7 @@ class ElementPairs:
         self.e_first = np.zeros(1, dtype=np.int64)
         self.e_pair = np.zeros(0, dtype=np.int64)
         self._count = np.zeros(0, dtype=np.int64)
+        self._other = np.zeros(0, dtype=np.int64)
 
     def build(self, pos, cell_of, table, ep0, ep1, ep2, enorm, ecen, reach2, kind, h, by_element=True):
         """Find and evaluate the pairs of the points `pos` (binned as cell_of) with the elements of `table`
@@ -124,22 +192,57 @@ class ElementPairs:
         self._count = _room(self._count, n)
         count = self._count[:n]
         count_candidates(pos, cell_of, *table, ecen, reach2, count)
+        start = self._fill_from(count, n)
+        fill_pairs(pos, cell_of, *table, ep0, ep1, ep2, enorm, ecen, reach2, kind, h, start, self.elem,
+                   self.shift, self.integral, self.deficit, self.end)
+        if by_element:
+            self.index_by_element(ep0.shape[0])
+
+    def index_by_element(self, m):
+        """Fill the table by element (`e_first`, `e_pair`, `owner`) from the rows, for m elements."""
+        n = self.end.shape[0]
+        room = int(self.start[n])
+        self.e_first = _room(self.e_first, m + 1)[:m + 1]
+        self.e_pair = _room(self.e_pair, room)
+        self.owner = _room(self.owner, room)
+        sort_by_element(self.start[:n], self.end, self.elem, m, self.e_first, self.e_pair)
+        pair_owners(self.start[:n], self.end, self.owner)
+
+    def _fill_from(self, count_of, n):
+        """Size the rows for n points with row i holding count_of[i] pairs; returns the first free places."""
         self.start = _room(self.start, n + 1)[:n + 1]
-        self.start[0] = 0
-        np.cumsum(count, out=self.start[1:])
+        row_starts(count_of, self.start)
         room = int(self.start[n])
         self.end = _room(self.end, n)[:n]
         self.elem, self.shift, self.integral, self.deficit = (
             _room(b, room) for b in (self.elem, self.shift, self.integral, self.deficit))
-        fill_pairs(pos, cell_of, *table, ep0, ep1, ep2, enorm, ecen, reach2, kind, h, self.start[:n], self.elem,
-                   self.shift, self.integral, self.deficit, self.end)
-        if by_element:
-            m = ep0.shape[0]
-            self.e_first = _room(self.e_first, m + 1)[:m + 1]
-            self.e_pair = _room(self.e_pair, room)
-            self.owner = _room(self.owner, room)
-            sort_by_element(self.start[:n], self.end, self.elem, m, self.e_first, self.e_pair)
-            pair_owners(self.start[:n], self.end, self.owner)
+        return self.start[:n]
+
+    def gather(self, source, order):
+        """This table := `source`'s rows in the particle order `order` (new row i = source row order[i], as
+        `FluidSystem.sort` permutes the particles), for a domain with no periodic axis: what a build at the new order
+        gives on the same grid (module docstring)."""
+        n = order.shape[0]
+        self._count = _room(self._count, n)
+        gathered_lengths(order, source.start, source.end, self._count[:n])
+        start = self._fill_from(self._count[:n], n)
+        gather_rows_of(order, source.start, source.end, source.elem, source.integral, source.deficit, start,
+                       self.elem, self.shift, self.integral, self.deficit, self.end)
+
+    def merge_halves(self, a, b):
+        """This table := each point's pairs of table a then of table b, with halved integrals and deficits: every
+        sum linear in I_as and D_as over it is the mean of the two tables' sums (the by-element table is not
+        filled)."""
+        n = a.end.shape[0]
+        self._count = _room(self._count, n)
+        self._other = _room(self._other, n)
+        count, other = self._count[:n], self._other[:n]
+        row_lengths(a.start, a.end, count)
+        row_lengths(b.start, b.end, other)
+        count += other
+        start = self._fill_from(count, n)
+        merge_rows(a.start, a.end, a.elem, a.shift, a.integral, a.deficit, b.start, b.end, b.elem, b.shift,
+                   b.integral, b.deficit, start, self.elem, self.shift, self.integral, self.deficit, self.end)
 
     def rows(self):
         """(start, end, elem, shift, integral): what a loop over a's pairs reads (`passes.wall_rates`)."""

@@ -12,6 +12,7 @@ from .open_boundary import (OpenBoundaries, behind_open_elements, exchange_masse
 from .pair_table import ElementPairs
 from .passes import (element_reactions, first_pair_through_walls, fluid_gamma, packing_residual,
                      shear_moment_factors, vertex_pressure, vertex_reactions)
+from .step_pairs import StepPairs
 from .thickness import first_thin_vertex
 
 VERTEX_OFFSET = 1e-6  # in h: how far off the wall (along its vertex normal) a vertex particle looks from
@@ -90,7 +91,10 @@ class WallSystem:
         self.vshare = 1.0 / counts
         self.vbins = PointBins(k)
         self.ebins = PointBins(m)
-        self.pairs = ElementPairs()  # the (fluid particle, element) pairs of the last `prepare`
+        self.tables = StepPairs()  # the pair tables (`step_pairs`: one, or with `reuses_pairs` three)
+        self.pairs = self.tables.current  # the (fluid particle, element) pairs the wall loops read (`prepare`)
+        self._given = None  # a table already evaluated for the next `prepare` (`pair_ahead`, `adopt_ahead`)
+        self.one_table = False  # `reuses_pairs`, decided in `attach`
         if d == 2:
             self.e_prev, self.e_next = geometry.element_prev, geometry.element_next
         else:  # the arcs of `visibility` are 2-D: 3-D walls have no thin-wall rule (`first_pair_through_walls`)
@@ -128,6 +132,7 @@ class WallSystem:
                              f"{'WallGeometry' if fluid.dim == 2 else 'SurfaceGeometry'} for a {fluid.dim}-D scene")
         self.kernel, self.h, self.eos = fluid.kernel, fluid.h, fluid.eos
         self.radius2 = (2.0 * fluid.h) ** 2
+        self.one_table = self.reuses_pairs(fluid)
         self._update_reach()
         d = self.dim
         images = [np.zeros(3)]
@@ -281,9 +286,51 @@ class WallSystem:
             self._set_open_given(t)
 
     # --- state from the fluid -------------------------------------------------------------------------
+    def reuses_pairs(self, fluid):
+        """Whether a step of this fluid builds one pair table instead of two (`step_pairs`): 3-D walls without open
+        boundaries or the keep-out rule, in a fluid with no periodic axis and no shifting."""
+        return (self.dim == 3 and self.open is None and self.min_distance == 0.0 and fluid.shifting is None
+                and not fluid.periodic.any())
+
+    def _build_pairs(self, fluid, pos, pairs, table=None, by_element=True):
+        """Fill `pairs` with the pairs at `pos` (the fluid's cell list, the elements where they are now); `table`:
+        the cell tables with the element bins already updated (`prepare`), else they are updated here."""
+        cells = fluid.cells
+        if table is None:
+            self.ebins.update(cells, self.ecen)
+            table = (cells.seg_count, cells.seg_lo, cells.seg_hi, cells.seg_shift, self.ebins.cell_start,
+                     self.ebins.order)
+        pairs.build(pos, cells.cell_sorted, table, self.ep0, self.ep1, self.ep2, self.enorm, self.ecen, self.reach2,
+                    fluid.kernel.kind, fluid.h, by_element=by_element)
+
+    def pair_ahead(self, fluid, pos_end):
+        """(`one_table`, walls already at the end of the step) Build the table at the end positions `pos_end`
+        (the cell list of the step's start serves them: `timestep`'s skin limit) and hand the next `prepare` (the
+        continuity evaluation) the mean of it and the present one (`step_pairs`). Call `keep_current` first."""
+        self._build_pairs(fluid, pos_end, self.tables.ahead, by_element=False)
+        self.tables.note_grid(fluid.cells)
+        self._given = self.tables.merge()
+
+    def keep_current(self, fluid):
+        """(`one_table`, before a step) Rebuild the present table at the fluid's positions unless it was built
+        there with the elements where they are (a restored state, moved walls, added particles)."""
+        t = self.tables
+        if not t.is_current(fluid.pos, self.ep0, self.ep1, self.ep2):
+            self._build_pairs(fluid, fluid.pos, t.current, by_element=False)
+            t.record(fluid.pos, self.ep0, self.ep1, self.ep2)
+
+    def adopt_ahead(self, fluid, order):
+        """(`one_table`, after `FluidSystem.sort` returned `order`) The table built at the end positions, in the
+        new order, is the next `prepare`'s (the momentum evaluation) and the next step's present one; unless the
+        sort grew the grid, which changes the order a build finds the pairs in (`pair_table`): `prepare` builds
+        the table then."""
+        if self.tables.same_grid(fluid.cells):
+            self._given = self.tables.adopt_ahead(order, self.ep0.shape[0])
+
     def prepare(self, fluid, pos, rho, pressures=True, vel=None):
         """Bin vertices and elements, find and evaluate the (particle, element) pairs at `pos` (`pair_table`: every
-        wall loop until the next `prepare` reads them), compute gamma of the fluid particles and (if `pressures`)
+        wall loop until the next `prepare` reads them; or take the table `pair_ahead` or `adopt_ahead` left for
+        it), compute gamma of the fluid particles and (if `pressures`)
         the vertex and element p and rho from the fluid (which needs the fluid's p and V at `rho`), and with open
         boundaries their Riemann states (which need the fluid velocities `vel`, `_set_open_vertex_state`)."""
         cells = fluid.cells
@@ -296,9 +343,14 @@ class WallSystem:
         seg = (cells.seg_count, cells.seg_lo, cells.seg_hi, cells.seg_shift)
         table = (*seg, self.ebins.cell_start, self.ebins.order)
         self.vis = self._visibility(self.flags, cells.cell_sorted, table)
+        if self._given is not None:
+            self.pairs, self._given = self._given, None
+        else:
+            self.pairs = self.tables.current
+            self._build_pairs(fluid, pos, self.pairs, table)
         pairs = self.pairs
-        pairs.build(pos, cells.cell_sorted, table, self.ep0, self.ep1, self.ep2, self.enorm, self.ecen, self.reach2,
-                    fluid.kernel.kind, fluid.h)
+        if self.one_table and pressures:  # the momentum evaluation: at the fluid's positions
+            self.tables.record(pos, self.ep0, self.ep1, self.ep2)
         fluid_gamma(pos, cells.cell_sorted, cells.seg_shift, *pairs.rows()[:4], pairs.deficit, self.ep0, self.ep2,
                     self.enorm, self.vis, self.gamma, self.gamma)  # sets self.flags
         if not pressures:
