@@ -1,9 +1,13 @@
 """Where the time of one walled step goes: each pass of the step timed alone, in ns per fluid particle and per
-pair, for the 2-D dam break (`cases/dam_break.py`, column layout) at a fluid particle count or the 3-D one
-(`cases/dam_break_3d.py`) at a dx.
+pair, for the 2-D dam break (`cases/dam_break.py`, column layout) at a fluid particle count, the 3-D one
+(`cases/dam_break_3d.py`) at a dx, or the rigid offshore pile at its default resolution (`cases/offshore_pile.py`).
 
     python benchmarks/profile_step.py --case dam_break --size 40000 [--steps 20]
     python benchmarks/profile_step.py --case dam_break_3d --dx 0.0556 [--steps 10]
+    python benchmarks/profile_step.py --case offshore_pile [--steps 10]
+
+`--two-tables` builds the walls' pair table twice a step in 3-D as well (at the mid-step and at the end), the
+scheme `walls.step_pairs` replaces there: the same run with and without it measures what one table a step saves.
 
 Run it with NUMBA_NUM_THREADS=1 for the 1-thread profile. The passes are wrapped where the step calls them
 (`FluidSystem.sort`, `WallSystem.prepare`'s parts, `fluid_rates` in its density and its momentum mode, the wall
@@ -28,6 +32,7 @@ sys.path.insert(0, str(HERE.parent / "cases"))
 
 import sphcouple.fluid as fluid_module  # noqa: E402
 import sphcouple.walls.pair_table as pair_table  # noqa: E402
+import sphcouple.walls.step_pairs as step_pairs  # noqa: E402
 import sphcouple.walls.system as walls_module  # noqa: E402
 
 TIMES = collections.defaultdict(float)
@@ -61,6 +66,8 @@ def instrument():
         setattr(walls_module, name, _timed(getattr(walls_module, name), name))
     fluid_module.fluid_rates = _by_mode(fluid_module.fluid_rates)
     pair_table.ElementPairs.build = _timed(pair_table.ElementPairs.build, "pair table (closed forms)")
+    for name in ("merge", "adopt_ahead"):
+        setattr(step_pairs.StepPairs, name, _timed(getattr(step_pairs.StepPairs, name), "pair table: mean, carry"))
     walls_module.WallSystem._visibility = _timed(walls_module.WallSystem._visibility, "visibility")
     walls_module.PointBins.update = _timed(walls_module.PointBins.update, "wall bins")
     fluid_module.FluidSystem.sort = _timed(fluid_module.FluidSystem.sort, "cell list and sort")
@@ -72,6 +79,9 @@ def scene_of(case, size, dx):
     if case == "dam_break":
         import dam_break
         return dam_break.build(0.146 / math.sqrt(size / 2.0))[0]
+    if case == "offshore_pile":
+        import offshore_pile
+        return offshore_pile.build(rigid=True)[0]
     import dam_break_3d
     return dam_break_3d.build(dx, packing=None)[0]
 
@@ -87,13 +97,18 @@ def pair_counts(sim):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--case", choices=["dam_break", "dam_break_3d"], default="dam_break")
+    parser.add_argument("--case", choices=["dam_break", "dam_break_3d", "offshore_pile"], default="dam_break")
     parser.add_argument("--size", type=int, default=40000, help="2-D: fluid particles (default 40000)")
     parser.add_argument("--dx", type=float, default=0.0556, help="3-D: particle spacing (default 0.0556)")
     parser.add_argument("--steps", type=int, default=20, help="timed steps after 3 warm-up steps (default 20)")
+    parser.add_argument("--two-tables", action="store_true",
+                        help="build the walls' pair table twice a step in 3-D too (the scheme before walls.step_pairs)")
     a = parser.parse_args(argv)
     instrument()
     sim = scene_of(a.case, a.size, a.dx).build()
+    walls = sim.fluid.walls
+    if a.two_tables and walls is not None:
+        walls.one_table = False
     for _ in range(3):
         sim.step()
     TIMES.clear()
@@ -119,9 +134,10 @@ def main(argv=None):
     rates = (TIMES["fluid_rates, density"] + TIMES["fluid_rates, momentum"]) / a.steps / 2
     print(f"fluid_rates: {1e9 * rates / visits:.1f} ns per (particle, neighbour) visit and pass ({visits} visits a "
           f"pass: each fluid pair from both sides, each vertex pair once; wall-element terms included)")
-    table = TIMES["pair table (closed forms)"] / a.steps / 2  # built twice a step
-    print(f"pair table: {1e9 * table / max(wall_pairs, 1):.0f} ns per particle-element pair and build (two builds "
-          f"a step)")
+    builds = 1 if walls is not None and walls.one_table else 2
+    table = TIMES["pair table (closed forms)"] / a.steps / builds
+    print(f"pair table: {1e9 * table / max(wall_pairs, 1):.0f} ns per particle-element pair and build ({builds} "
+          f"build{'s' if builds > 1 else ''} a step)")
 
 
 if __name__ == "__main__":

@@ -10,7 +10,8 @@ makes the scheme stable up to omega dt = 2 on every acoustic mode and symplectic
     v^{n+1}   = v^{n+1/2} + dt/2 a^{n+1}
 
 With walls whose `min_distance` is set (off by default), a particle that would come that close to a wall element
-during the drift loses its normal velocity relative to it first (`walls.keep_out`).
+during the drift loses its normal velocity relative to it first (`walls.keep_out`; with one pair table a step,
+before the continuity evaluation, which then sees the stopped velocities).
 
 The mid-step density evaluation reuses the cell list of r^n (cells carry a skin, and dt keeps the relative
 motion within it). With walls that allow it (`WallSystem.reuses_pairs`: 3-D) the walls' pair table is built once
@@ -108,8 +109,10 @@ class KickDriftKick:
         walls = fluid.walls
         one_table = walls is not None and walls.one_table
         kick(fluid.vel, fluid.acc, half)
-        if one_table:  # the pairs at the end positions first (`walls.step_pairs`)
+        if one_table:  # keep-out and the pairs at the end positions first (`walls.step_pairs`)
             walls.keep_current(fluid)
+            walls.move_to(t + half)
+            walls.keep_out(fluid, dt)
             advance(fluid.pos_mid, fluid.pos, fluid.vel, dt)
             walls.move_to(t + dt)
             walls.pair_ahead(fluid, fluid.pos_mid)
@@ -118,7 +121,7 @@ class KickDriftKick:
             walls.move_to(t + half)
         fluid.compute_density_rate(fluid.pos_mid, fluid.vel, fluid.rho)
         advance(fluid.rho, fluid.rho, fluid.drho, dt)
-        if walls is not None:
+        if walls is not None and not one_table:
             walls.keep_out(fluid, dt)
         drift(fluid.pos, fluid.vel, dt, fluid.periodic, fluid.box_lower, fluid.box_length)
         if walls is not None:

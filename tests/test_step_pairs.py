@@ -20,7 +20,7 @@ def _paddle_tank(one_table=True):
     scene.add_fluid(Box((DX / 2,) * 3, (0.48 - DX / 2, 0.2 - DX / 2, H)),
                     pressure=lambda x: 1000.0 * 9.81 * (H - x[:, 2]), lattice="square")
     sim = scene.build()
-    assert sim.fluid.walls.one_table  # 3-D walls, no open boundary, no keep-out, no shifting, not periodic
+    assert sim.fluid.walls.one_table  # 3-D walls, no open boundary, no shifting, not periodic
     sim.fluid.walls.one_table = one_table
     return sim
 

@@ -288,9 +288,8 @@ class WallSystem:
     # --- state from the fluid -------------------------------------------------------------------------
     def reuses_pairs(self, fluid):
         """Whether a step of this fluid builds one pair table instead of two (`step_pairs`): 3-D walls without open
-        boundaries or the keep-out rule, in a fluid with no periodic axis and no shifting."""
-        return (self.dim == 3 and self.open is None and self.min_distance == 0.0 and fluid.shifting is None
-                and not fluid.periodic.any())
+        boundaries, in a fluid with no periodic axis and no shifting."""
+        return self.dim == 3 and self.open is None and fluid.shifting is None and not fluid.periodic.any()
 
     def _build_pairs(self, fluid, pos, pairs, table=None, by_element=True):
         """Fill `pairs` with the pairs at `pos` (the fluid's cell list, the elements where they are now); `table`:
@@ -318,6 +317,7 @@ class WallSystem:
         if not t.is_current(fluid.pos, self.ep0, self.ep1, self.ep2):
             self._build_pairs(fluid, fluid.pos, t.current, by_element=False)
             t.record(fluid.pos, self.ep0, self.ep1, self.ep2)
+        self.pairs = t.current  # what `keep_out` reads
 
     def adopt_ahead(self, fluid, order):
         """(`one_table`, after `FluidSystem.sort` returned `order`) The table built at the end positions, in the
