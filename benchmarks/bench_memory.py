@@ -1,7 +1,8 @@
 """Memory per particle and its flatness over a run: the 2-D walled dam break (`cases/dam_break.py`) at given fluid
-particle counts, each in a fresh process.
+particle counts, or the 3-D one (`cases/dam_break_3d.py`, unpacked) at given dx, each in a fresh process.
 
     python benchmarks/bench_memory.py [--sizes 40000 160000 1000000] [--steps 10000] [--check-every 1000]
+    python benchmarks/bench_memory.py --dx-3d 0.0133 --steps 20 --check-every 5
 
 For each size: the resident memory (RSS, /proc/self/statm) of the process before the scene is built, after the
 build and the first steps (compilation included), and its peak (getrusage), per fluid + vertex particle; then the
@@ -28,13 +29,19 @@ def rss():
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
 
-def worker(n_fluid, steps, every):
-    """Measure one size in this process; print a JSON line."""
-    import dam_break
+def scene_of(size):
+    """The 2-D dam break at `size` fluid particles (an int), or the 3-D one at dx = `size` (a float)."""
+    if isinstance(size, int):
+        import dam_break
+        return dam_break.build(0.146 / math.sqrt(size / 2.0))[0]
+    import dam_break_3d
+    return dam_break_3d.build(size, packing=None)[0]
 
+
+def worker(size, steps, every):
+    """Measure one size (`scene_of`) in this process; print a JSON line."""
     before = rss()
-    scene, _, _ = dam_break.build(0.146 / math.sqrt(n_fluid / 2.0))
-    sim = scene.build()
+    sim = scene_of(size).build()
     for _ in range(3):
         sim.step()
     built = rss()
@@ -54,18 +61,21 @@ def worker(n_fluid, steps, every):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", type=int, nargs="+", default=[40000, 160000, 1000000])
+    parser.add_argument("--sizes", type=int, nargs="+", default=None,
+                        help="2-D fluid particle counts (default 40000 160000 1000000 unless --dx-3d is given)")
+    parser.add_argument("--dx-3d", type=float, nargs="+", default=[], help="3-D dam break spacings")
     parser.add_argument("--steps", type=int, default=10000)
     parser.add_argument("--check-every", type=int, default=1000)
-    parser.add_argument("--worker", type=int, default=None, help=argparse.SUPPRESS)
+    parser.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     a = parser.parse_args(argv)
     if a.worker is not None:
-        return worker(a.worker, a.steps, a.check_every)
-    for n in a.sizes:
-        out = subprocess.run([sys.executable, __file__, "--worker", str(n), "--steps", str(a.steps),
+        return worker(float(a.worker) if "." in a.worker else int(a.worker), a.steps, a.check_every)
+    sizes = a.sizes if a.sizes is not None else ([] if a.dx_3d else [40000, 160000, 1000000])
+    for n in sizes + a.dx_3d:
+        out = subprocess.run([sys.executable, __file__, "--worker", repr(n), "--steps", str(a.steps),
                               "--check-every", str(a.check_every)], capture_output=True, text=True, check=True)
         r = json.loads(out.stdout.strip().splitlines()[-1])
-        print(f"{r['fluid']} fluid ({r['particles']} with the vertices): {r['bytes_per_particle']:.0f} B per "
+        print(f"{'3-D dx ' + repr(n) + ': ' if isinstance(n, float) else ''}{r['fluid']} fluid ({r['particles']} with the vertices): {r['bytes_per_particle']:.0f} B per "
               f"particle after the build (RSS {r['rss_built'] / 2**20:.0f} MiB), peak "
               f"{r['peak_bytes_per_particle']:.0f} B; RSS over {r['steps']} steps changed by "
               f"{100 * r['rss_change']:.2f}%")

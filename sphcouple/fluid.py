@@ -249,7 +249,9 @@ class FluidSystem:
     def compute_density_rate(self, pos, vel, rho):
         """Fill `drho` = drho/dt at positions `pos` (within the cell skin of the sorted ones), velocities `vel`
         and densities `rho`: continuity [+ delta-SPH, with the renormalised density gradient of the last momentum
-        evaluation] [+ wall terms] (the loop's momentum half is compiled out)."""
+        evaluation] [+ wall terms: with the walls' `one_table`, their pair integrals are the mean of those at the
+        step's two ends (`walls.step_pairs`), the vertex particles at `pos`] (the loop's momentum half is compiled
+        out)."""
         particle_terms(self.p, rho, self.mass, self.p_rho2, self.vol)
         cell_args = self._cell_args()
         walls = None

@@ -51,12 +51,15 @@ def test_carried_table_is_the_one_a_build_gives():
 
 
 def test_restart_continues_bit_identically():
+    """Restored at t = 0.4 s from t = 0.45 s, across a change of the elements' shape (the paddle stretches the
+    floor: the restored walls' reach is larger than the present one's), the run continues to the bit."""
     sim = _paddle_tank()
-    _run(sim, 0.04, 4e-4)
-    saved = sim.save_state()
-    straight = _run(sim, 0.08, 4e-4)
+    _run(sim, 0.4, 4e-4)
+    saved, reach = sim.save_state(), sim.fluid.walls.element_reach
+    straight = _run(sim, 0.45, 4e-4)
+    assert sim.fluid.walls.element_reach < reach
     sim.restore_state(saved)
-    again = _run(sim, 0.08, 4e-4)
+    again = _run(sim, 0.45, 4e-4)
     assert np.array_equal(straight[0], again[0]) and np.array_equal(straight[1], again[1])
 
 

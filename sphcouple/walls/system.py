@@ -301,11 +301,14 @@ class WallSystem:
                      self.ebins.order)
         pairs.build(pos, cells.cell_sorted, table, self.ep0, self.ep1, self.ep2, self.enorm, self.ecen, self.reach2,
                     fluid.kernel.kind, fluid.h, by_element=by_element)
+        if self.one_table and pairs is self.tables.current:
+            self.tables.record(pos, self.ep0, self.ep1, self.ep2)
 
     def pair_ahead(self, fluid, pos_end):
-        """(`one_table`, walls already at the end of the step) Build the table at the end positions `pos_end`
-        (the cell list of the step's start serves them: `timestep`'s skin limit) and hand the next `prepare` (the
-        continuity evaluation) the mean of it and the present one (`step_pairs`). Call `keep_current` first."""
+        """(`one_table`, walls already at the end of the step) Build the table at the end positions `pos_end` and
+        hand the next `prepare` (the continuity evaluation) the mean of it and the present one (`step_pairs`).
+        The cell list of the step's start serves them: a particle moves dt |v| <= skin / 4 of it in a step at the
+        CFL limit with |v| <= c0 / 10 (`timestep`). Call `keep_current` first."""
         self._build_pairs(fluid, pos_end, self.tables.ahead, by_element=False)
         self.tables.note_grid(fluid.cells)
         self._given = self.tables.merge()
@@ -315,8 +318,8 @@ class WallSystem:
         there with the elements where they are (a restored state, moved walls, added particles)."""
         t = self.tables
         if not t.is_current(fluid.pos, self.ep0, self.ep1, self.ep2):
+            self._update_reach()  # a restored state brings its element shapes, not their reach
             self._build_pairs(fluid, fluid.pos, t.current, by_element=False)
-            t.record(fluid.pos, self.ep0, self.ep1, self.ep2)
         self.pairs = t.current  # what `keep_out` reads
 
     def adopt_ahead(self, fluid, order):
@@ -326,6 +329,7 @@ class WallSystem:
         the table then."""
         if self.tables.same_grid(fluid.cells):
             self._given = self.tables.adopt_ahead(order, self.ep0.shape[0])
+            self.tables.record(fluid.pos, self.ep0, self.ep1, self.ep2)
 
     def prepare(self, fluid, pos, rho, pressures=True, vel=None):
         """Bin vertices and elements, find and evaluate the (particle, element) pairs at `pos` (`pair_table`: every
@@ -349,8 +353,6 @@ class WallSystem:
             self.pairs = self.tables.current
             self._build_pairs(fluid, pos, self.pairs, table)
         pairs = self.pairs
-        if self.one_table and pressures:  # the momentum evaluation: at the fluid's positions
-            self.tables.record(pos, self.ep0, self.ep1, self.ep2)
         fluid_gamma(pos, cells.cell_sorted, cells.seg_shift, *pairs.rows()[:4], pairs.deficit, self.ep0, self.ep2,
                     self.enorm, self.vis, self.gamma, self.gamma)  # sets self.flags
         if not pressures:
@@ -567,7 +569,8 @@ class WallSystem:
 
     def keep_out(self, fluid, dt):
         """Stop the particles that would come closer than min_distance dx to an element within dt (`keep_out`),
-        with the pairs of the last `prepare` (within the cell skin of the present positions); their elements'
+        with the pairs of the last `prepare` (within the cell skin of the present positions; with `one_table`, the
+        present table of `keep_current`); their elements'
         reactions go into this step's `impulse`; the elements of open boundaries let the fluid through.
         Returns the number of stops."""
         if self.min_distance == 0.0:
