@@ -15,11 +15,12 @@ and the same pairs by element for the gather loops of the reactions (`e_first`, 
 Only pairs with I_as or D_as non-zero are kept: the others add nothing to any sum.
 
 With no periodic axis the cell tables visit a's neighbour cells in increasing cell order and each cell's elements
-in increasing index, so each row is in increasing (element cell, element) order whichever cell a lies in: on the same grid, with the
-elements where they were, a build for other particle positions finds a's pairs in the same order. `gather` can
-therefore carry a table to a new particle order (after a sort) and give the rows a build at the new order would
-give, to the bit (elements, integrals, deficits; the shifts are 0, which every segment's is) (`walls.step_pairs`: one table a step instead of two), and `merge_halves` joins two tables into
-one whose sums are the mean of theirs.
+in increasing index, so each row is in increasing (element cell, element) order whichever cell a lies in: on the
+same grid, with the elements where they were, a build for other particle positions finds a's pairs in the same
+order. `gather` can therefore carry a table to a new particle order (after a sort) and give the rows a build at the
+new order would give, to the bit (elements, integrals, deficits; the shifts are 0, which every segment's is)
+(`walls.step_pairs`: one table a step instead of two), and `merge_halves` joins two tables into one whose sums are
+the mean of theirs.
 """
 import numpy as np
 from numba import njit, prange

@@ -14,14 +14,14 @@ sort to serve the momentum evaluation):
 step's density: the scheme stays second order, and the momentum evaluation and the reactions F_s are untouched.
 The vertex particles (particle pairs, cheap) are still taken at the mid-step positions.
 
-It needs the particles to keep their order from the end of one step to the start of the next, with no image
-shifts (`WallSystem.reuses_pairs`: 3-D walls, no open boundaries, no shifting, no periodic axis). The keep-out
-rule (`keep_out`, which changes v^(n+1/2) and so r^(n+1)) then acts before the end positions are taken, with the
-present table and the walls at the mid-step. The present table is checked against the positions and element corners it was built at before each step
-(a restored state or moved walls make it stale; it is rebuilt then; every build of it and every carry records
-where). A table carried to the new order holds the pairs, their integrals and deficits in the order a build there
-would find them, to the bit (its image shifts are all 0, as a build's are in effect with no periodic axis),
-unless the sort grew the grid (then the momentum evaluation builds its own), so a restart continues
+It needs the particles to keep their order from the end of one step to the start of the next, with no image shifts
+(`WallSystem.reuses_pairs`: 3-D walls, no open boundaries, no shifting, no periodic axis). The keep-out rule
+(`keep_out`, which changes v^(n+1/2) and so r^(n+1)) then acts before the end positions are taken, with the present
+table and the walls at the mid-step. The present table is checked against the positions and element corners it was
+built at before each step (a restored state or moved walls make it stale; it is rebuilt then; every build of it and
+every carry records where). A table carried to the new order holds the pairs, their integrals and deficits in the
+order a build there would find them, to the bit (its image shifts are all 0, as a build's are in effect with no
+periodic axis), unless the sort grew the grid (then the momentum evaluation builds its own), so a restart continues
 bit-identically. The end positions are computed as the drift computes them (x + dt v, the same operation), so the
 carried table is at the drifted positions exactly.
 """
