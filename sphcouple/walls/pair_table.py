@@ -111,21 +111,29 @@ def row_starts(count_of, start):
         start[i + 1] = start[i] + count_of[i]
 
 
+@njit(cache=True, inline="always")
+def copy_pairs(lo, hi, s_elem, s_shift, s_integral, s_deficit, scale, zero_shift, p, elem, shift, integral,
+               deficit):
+    """Copy source pairs lo <= q < hi to places p, p + 1, ... with integral and deficit times `scale` (shift 0 if
+    `zero_shift`); returns the next free place."""
+    for q in range(lo, hi):
+        elem[p] = s_elem[q]
+        shift[p] = 0 if zero_shift else s_shift[q]
+        integral[p] = scale * s_integral[q]
+        deficit[p] = scale * s_deficit[q]
+        p += 1
+    return p
+
+
 @njit(cache=True, parallel=True)
-def gather_rows_of(order, src_start, src_end, src_elem, src_integral, src_deficit, start, elem, shift, integral,
-                   deficit, end):
+def gather_rows_of(order, src_start, src_end, src_elem, src_shift, src_integral, src_deficit, start, elem, shift,
+                   integral, deficit, end):
     """Row i = the source's row order[i] (its pairs in their order; shift 0: a domain with no periodic axis, where
     every segment's image shift is zero)."""
     for i in prange(order.shape[0]):
         a = order[i]
-        p = start[i]
-        for q in range(src_start[a], src_end[a]):
-            elem[p] = src_elem[q]
-            shift[p] = 0
-            integral[p] = src_integral[q]
-            deficit[p] = src_deficit[q]
-            p += 1
-        end[i] = p
+        end[i] = copy_pairs(src_start[a], src_end[a], src_elem, src_shift, src_integral, src_deficit, 1.0, True,
+                            start[i], elem, shift, integral, deficit)
 
 
 @njit(cache=True, parallel=True)
@@ -133,20 +141,10 @@ def merge_rows(a_start, a_end, a_elem, a_shift, a_integral, a_deficit, b_start, 
                b_deficit, start, elem, shift, integral, deficit, end):
     """Row i = row i of table a then row i of table b, every integral and deficit halved."""
     for i in prange(end.shape[0]):
-        p = start[i]
-        for q in range(a_start[i], a_end[i]):
-            elem[p] = a_elem[q]
-            shift[p] = a_shift[q]
-            integral[p] = 0.5 * a_integral[q]
-            deficit[p] = 0.5 * a_deficit[q]
-            p += 1
-        for q in range(b_start[i], b_end[i]):
-            elem[p] = b_elem[q]
-            shift[p] = b_shift[q]
-            integral[p] = 0.5 * b_integral[q]
-            deficit[p] = 0.5 * b_deficit[q]
-            p += 1
-        end[i] = p
+        p = copy_pairs(a_start[i], a_end[i], a_elem, a_shift, a_integral, a_deficit, 0.5, False, start[i], elem,
+                       shift, integral, deficit)
+        end[i] = copy_pairs(b_start[i], b_end[i], b_elem, b_shift, b_integral, b_deficit, 0.5, False, p, elem,
+                            shift, integral, deficit)
 
 
 @njit(cache=True, parallel=True)
@@ -227,8 +225,8 @@ class ElementPairs:
         self._count = _room(self._count, n)
         gathered_lengths(order, source.start, source.end, self._count[:n])
         start = self._fill_from(self._count[:n], n)
-        gather_rows_of(order, source.start, source.end, source.elem, source.integral, source.deficit, start,
-                       self.elem, self.shift, self.integral, self.deficit, self.end)
+        gather_rows_of(order, source.start, source.end, source.elem, source.shift, source.integral, source.deficit,
+                       start, self.elem, self.shift, self.integral, self.deficit, self.end)
 
     def merge_halves(self, a, b):
         """This table := each point's pairs of table a then of table b, with halved integrals and deficits: every
